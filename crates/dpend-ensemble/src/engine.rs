@@ -2,6 +2,7 @@
 
 use crate::lanes::{self, Coeffs, State, LANES, TRIG_LIMIT, V};
 use dpend_models::Pendulum;
+use dpend_ode::arith::madd;
 use dpend_ode::System;
 use rayon::prelude::*;
 use std::f64::consts::PI;
@@ -76,14 +77,18 @@ fn coefficients(p: &Pendulum) -> [f64; 6] {
 /// A scalar RK4 step with `Pendulum`'s own right-hand side (for lanes whose
 /// angles are beyond the lane `sin_cos`'s range).
 fn rk4_scalar(p: &Pendulum, y: &[f64; 4], k1: &[f64; 4], hs: f64) -> [f64; 4] {
-    let ax = |a: f64, k: &[f64; 4]| std::array::from_fn::<f64, 4, _>(|j| y[j] + a * k[j]);
+    let ax = |a: f64, k: &[f64; 4]| std::array::from_fn::<f64, 4, _>(|j| madd(a, k[j], y[j]));
     let k2 = p.rhs(0.0, &ax(hs * 0.5, k1));
     let k3 = p.rhs(0.0, &ax(hs * 0.5, &k2));
     let k4 = p.rhs(0.0, &ax(hs, &k3));
     let last = hs * (1.0 / 6.0);
     std::array::from_fn(|j| {
-        let acc = (1.0 / 6.0) * k1[j] + (1.0 / 3.0) * k2[j] + (1.0 / 3.0) * k3[j];
-        (y[j] + hs * acc) + last * k4[j]
+        let acc = madd(
+            1.0 / 3.0,
+            k3[j],
+            madd(1.0 / 3.0, k2[j], (1.0 / 6.0) * k1[j]),
+        );
+        madd(last, k4[j], madd(hs, acc, y[j]))
     })
 }
 

@@ -16,6 +16,8 @@
 //! ([`TRIG_LIMIT`]). Larger angles (a pendulum that has spun 10^5 turns)
 //! are handled by the caller with the scalar fallback.
 
+use dpend_ode::arith::madd;
+
 /// Pendulums per vector chunk. Eight f64 fill one AVX-512 register, two
 /// AVX2 or four SSE2 registers.
 pub const LANES: usize = 8;
@@ -73,18 +75,18 @@ pub fn rhs(c: &Coeffs, y: &State) -> State {
     let (s2, c2) = sin_cos(&y[1]);
     let mut out = [[0.0; LANES]; 4];
     for i in 0..LANES {
-        let sd = s1[i] * c2[i] - c1[i] * s2[i];
-        let cd = c1[i] * c2[i] + s1[i] * s2[i];
+        let sd = madd(s1[i], c2[i], -(c1[i] * s2[i]));
+        let cd = madd(c1[i], c2[i], s1[i] * s2[i]);
         let kc = c.k[i] * cd;
         let ks = c.k[i] * sd;
-        let inv = 1.0 / (c.det0[i] + ks * ks);
-        let w1 = (c.j2[i] * y[2][i] - kc * y[3][i]) * inv;
-        let w2 = (c.j1[i] * y[3][i] - kc * y[2][i]) * inv;
+        let inv = 1.0 / madd(ks, ks, c.det0[i]);
+        let w1 = madd(c.j2[i], y[2][i], -(kc * y[3][i])) * inv;
+        let w2 = madd(c.j1[i], y[3][i], -(kc * y[2][i])) * inv;
         let t3 = c.k[i] * w1 * w2 * sd;
         out[0][i] = w1;
         out[1][i] = w2;
-        out[2][i] = -t3 - c.g1[i] * s1[i];
-        out[3][i] = t3 - c.g2[i] * s2[i];
+        out[2][i] = madd(-c.g1[i], s1[i], -t3);
+        out[3][i] = madd(-c.g2[i], s2[i], t3);
     }
     out
 }
@@ -95,7 +97,7 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
     let mut out = *y;
     for j in 0..4 {
         for i in 0..LANES {
-            out[j][i] += a * k[j][i];
+            out[j][i] = madd(a, k[j][i], out[j][i]);
         }
     }
     out
@@ -113,9 +115,12 @@ pub fn rk4_step(c: &Coeffs, y: &State, k1: &State, hs: f64) -> State {
     let mut out = *y;
     for j in 0..4 {
         for i in 0..LANES {
-            let acc = (1.0 / 6.0) * k1[j][i] + (1.0 / 3.0) * k2[j][i] + (1.0 / 3.0) * k3[j][i];
-            out[j][i] += hs * acc;
-            out[j][i] += last * k4[j][i];
+            let acc = madd(
+                1.0 / 3.0,
+                k3[j][i],
+                madd(1.0 / 3.0, k2[j][i], (1.0 / 6.0) * k1[j][i]),
+            );
+            out[j][i] = madd(last, k4[j][i], madd(hs, acc, out[j][i]));
         }
     }
     out

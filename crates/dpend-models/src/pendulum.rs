@@ -1,7 +1,7 @@
 //! The double pendulum of two rigid links on revolute joints.
 
 use crate::{error::ModelError, forces::GeneralizedForces, forces::NoForces};
-use dpend_ode::System;
+use dpend_ode::{arith::madd, System};
 
 /// Standard gravity used by default, m/s².
 pub const DEFAULT_G: f64 = 9.81;
@@ -245,7 +245,14 @@ impl<F> Pendulum<F> {
     #[inline(always)]
     fn trig(theta1: f64, theta2: f64) -> [f64; 6] {
         let ([s1, s2], [c1, c2]) = crate::trig::sin_cos2(theta1, theta2);
-        [s1, c1, s2, c2, s1 * c2 - c1 * s2, c1 * c2 + s1 * s2]
+        [
+            s1,
+            c1,
+            s2,
+            c2,
+            madd(s1, c2, -(c1 * s2)),
+            madd(c1, c2, s1 * s2),
+        ]
     }
 
     /// Angular velocities `(ω1, ω2)` from the canonical state.
@@ -259,10 +266,10 @@ impl<F> Pendulum<F> {
     fn velocities_with(&self, sd: f64, cd: f64, p1: f64, p2: f64) -> [f64; 2] {
         let kc = self.k * cd;
         let ks = self.k * sd;
-        let inv = 1.0 / (self.det0 + ks * ks);
+        let inv = 1.0 / madd(ks, ks, self.det0);
         [
-            (self.j2 * p1 - kc * p2) * inv,
-            (self.j1 * p2 - kc * p1) * inv,
+            madd(self.j2, p1, -(kc * p2)) * inv,
+            madd(self.j1, p2, -(kc * p1)) * inv,
         ]
     }
 
@@ -437,6 +444,11 @@ impl<F: GeneralizedForces> System<4> for Pendulum<F> {
         let [w1, w2] = self.velocities_with(sd, cd, y[2], y[3]);
         let t3 = self.k * w1 * w2 * sd;
         let [q1, q2] = self.forces.forces(t, y, [w1, w2]);
-        [w1, w2, -t3 - self.g1 * s1 + q1, t3 - self.g2 * s2 + q2]
+        [
+            w1,
+            w2,
+            madd(-self.g1, s1, -t3) + q1,
+            madd(-self.g2, s2, t3) + q2,
+        ]
     }
 }

@@ -45,19 +45,7 @@ const C4: f64 = -2.755_731_435_139_066_330_35e-7;
 const C5: f64 = 2.087_572_321_298_174_827_90e-9;
 const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
-/// `a * b + c`: one fused multiply-add where the target has FMA, else a
-/// multiply and an add (a software `fma` call would be far slower).
-#[inline(always)]
-fn madd(a: f64, b: f64, c: f64) -> f64 {
-    #[cfg(target_feature = "fma")]
-    {
-        a.mul_add(b, c)
-    }
-    #[cfg(not(target_feature = "fma"))]
-    {
-        a * b + c
-    }
-}
+use dpend_ode::arith::madd;
 
 /// fdlibm `__kernel_sin(x, y, 1)` for `x + y` in `[−π/4, π/4]`: the same
 /// polynomial, evaluated in Estrin's scheme, and the final sum regrouped so
@@ -69,8 +57,8 @@ fn kernel_sin(x: f64, y: f64) -> f64 {
     let z2 = z * z;
     let r = madd(z2, madd(z2, S6, madd(z, S5, S4)), madd(z, S3, S2));
     // fdlibm: x − ((z (y/2 − v r) − y) − v S1); the part without r first.
-    let a = (z * (0.5 * y) - y) - v * S1;
-    x - (a - (v * z) * r)
+    let a = madd(-v, S1, madd(z, 0.5 * y, -y));
+    x - madd(-(v * z), r, a)
 }
 
 /// fdlibm `__kernel_cos(x, y)` for `x + y` in `[−π/4, π/4]`: the same
@@ -88,7 +76,7 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     // fdlibm: w + (((1 − w) − hz) + (z r − x y)); the part without p first.
-    let t = ((1.0 - w) - hz) - x * y;
+    let t = madd(-x, y, (1.0 - w) - hz);
     w + madd(z2, p, t)
 }
 

@@ -47,6 +47,7 @@
 //! # Ok::<(), dpend_ode::OdeError>(())
 //! ```
 
+pub mod arith;
 pub mod controller;
 pub mod dop853;
 pub mod dopri5;

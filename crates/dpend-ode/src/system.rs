@@ -1,5 +1,7 @@
 //! The vector field `y' = f(t, y)` on a fixed-size state.
 
+use crate::arith::madd;
+
 /// A first-order system `y' = f(t, y)` with state `[f64; N]`.
 ///
 /// The state lives on the stack and the right-hand side is a generic
@@ -31,8 +33,8 @@ where
 /// The newest stage, `k[M - 1]`, is the one the caller has just computed and
 /// the next one waits for, so it comes last: `y + h * sum_{j<M-1}(c_j k_j)`
 /// is formed from the older stages first (in the shadow of the newest
-/// evaluation), and only one multiply and one add (`+ (h c_{M-1}) k_{M-1}`)
-/// follow the newest stage.
+/// evaluation), and only one multiply-add (`+ (h c_{M-1}) k_{M-1}`, fused
+/// where the build has FMA: [`crate::arith::madd`]) follows the newest stage.
 #[inline(always)]
 pub(crate) fn axpy_n<const N: usize, const M: usize>(
     y: &[f64; N],
@@ -50,11 +52,11 @@ pub(crate) fn axpy_n<const N: usize, const M: usize>(
             // -0.0 is the additive identity: the first add folds away.
             let mut acc = -0.0;
             for j in 0..M - 1 {
-                acc += coef[j] * k[j][i];
+                acc = madd(coef[j], k[j][i], acc);
             }
-            *o += h * acc;
+            *o = madd(h, acc, *o);
         }
-        *o += h_last * k[M - 1][i];
+        *o = madd(h_last, k[M - 1][i], *o);
     }
     out
 }
