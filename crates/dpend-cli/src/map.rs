@@ -269,7 +269,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         base,
         start,
         quantity,
-        options: Options { dt, t_end },
+        options: Options::rk4(dt, t_end),
     };
     spec.validate().map_err(|e| UsageError(e.to_string()))?;
     let (k, n) = match &args.shard {

@@ -47,10 +47,7 @@ fn main() {
         -std::f64::consts::PI + 2.0 * std::f64::consts::PI * i as f64 / (side - 1) as f64
     };
     let start = |k: usize| [x(k / side), x(k % side), 0.0, 0.0];
-    let opts = Options {
-        dt: 0.01,
-        t_end: 10.0,
-    };
+    let opts = Options::rk4(0.01, 10.0);
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

@@ -32,6 +32,12 @@ pub enum Quantity {
     EnergyError,
     /// The canonical state (θ1, θ2, p1, p2) at T: four values per pendulum.
     FinalState,
+    /// The integrator's work to T, three values per pendulum: accepted
+    /// steps, rejected attempts and right-hand-side evaluations (including
+    /// the set-up's), what `dpend_ode`'s `Stats` of the single solver report
+    /// (RK4: `1 + 4 n`; GL4: `1 + 2 ×` fixed-point iterations; Dopri5: its
+    /// initial-step guess and 6 per attempt).
+    Work,
 }
 
 impl Quantity {
@@ -39,6 +45,7 @@ impl Quantity {
     pub fn width(&self) -> usize {
         match self {
             Quantity::FinalState => 4,
+            Quantity::Work => 3,
             _ => 1,
         }
     }
@@ -53,18 +60,121 @@ pub struct Member {
     pub y0: [f64; 4],
 }
 
-/// Fixed-step integration settings.
+/// The integrator of every lane; each matches its single-trajectory
+/// counterpart in `dpend_ode` for the same start.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Method {
+    /// Classical RK4 with step `dt`, s (> 0); the last step is shortened to
+    /// land on `t_end`, as [`dpend_ode::Rk4`] does. Bit for bit `Rk4`.
+    Rk4 {
+        /// Step, s.
+        dt: f64,
+    },
+    /// Gauss–Legendre GL4 (implicit, symplectic: no energy drift) with step
+    /// `dt`, s (> 0), the last step shortened as for RK4. Bit for bit
+    /// [`dpend_ode::Gauss`] with `GaussOrder::Four` (see [`crate::gl4`]).
+    Gl4 {
+        /// Step, s.
+        dt: f64,
+    },
+    /// Adaptive Dormand–Prince 5(4) with a step size per pendulum and scalar
+    /// tolerances (`rtol` in [0, 1), `atol` >= 0, not both 0). Bit for bit
+    /// [`dpend_ode::Dopri5`] with `Dopri5Options::with_tol(rtol, atol)`
+    /// (see [`crate::dp5`]).
+    Dopri5 {
+        /// Relative tolerance.
+        rtol: f64,
+        /// Absolute tolerance.
+        atol: f64,
+    },
+}
+
+impl Method {
+    /// The name, as `dpend map --method` takes it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Method::Rk4 { .. } => "rk4",
+            Method::Gl4 { .. } => "gl4",
+            Method::Dopri5 { .. } => "dopri5",
+        }
+    }
+
+    /// Check the step or the tolerances: `Err((field, allowed))` for the
+    /// first bad value.
+    pub fn check(&self) -> Result<(), (&'static str, &'static str)> {
+        match *self {
+            Method::Rk4 { dt } | Method::Gl4 { dt } => {
+                if dt > 0.0 && dt.is_finite() {
+                    Ok(())
+                } else {
+                    Err(("dt", "must be a finite number > 0"))
+                }
+            }
+            Method::Dopri5 { rtol, atol } => {
+                if !(rtol.is_finite() && (0.0..1.0).contains(&rtol)) {
+                    Err(("rtol", "must be finite, >= 0 and < 1"))
+                } else if !(atol.is_finite() && atol >= 0.0) {
+                    Err(("atol", "must be finite and >= 0"))
+                } else if rtol == 0.0 && atol == 0.0 {
+                    Err(("rtol", "rtol and atol must not both be zero"))
+                } else {
+                    Ok(())
+                }
+            }
+        }
+    }
+}
+
+/// Integration settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Options {
-    /// Step, s (> 0); the last step is shortened to land on `t_end`, as
-    /// [`dpend_ode::Rk4`] does.
-    pub dt: f64,
+    /// The integrator.
+    pub method: Method,
     /// End time, s (> 0).
     pub t_end: f64,
 }
 
+impl Options {
+    /// RK4 with step `dt` to `t_end`.
+    pub fn rk4(dt: f64, t_end: f64) -> Self {
+        Self {
+            method: Method::Rk4 { dt },
+            t_end,
+        }
+    }
+
+    /// GL4 with step `dt` to `t_end`.
+    pub fn gl4(dt: f64, t_end: f64) -> Self {
+        Self {
+            method: Method::Gl4 { dt },
+            t_end,
+        }
+    }
+
+    /// Dopri5 with tolerances `rtol`, `atol` to `t_end`.
+    pub fn dopri5(rtol: f64, atol: f64, t_end: f64) -> Self {
+        Self {
+            method: Method::Dopri5 { rtol, atol },
+            t_end,
+        }
+    }
+}
+
+/// The RK4 path's settings.
+struct Rk4Options {
+    dt: f64,
+    t_end: f64,
+}
+
+/// Lane `l` of `c` set to the coefficients `v` (as [`coefficients`] gives).
+#[inline(always)]
+pub(crate) fn set_coefficients(c: &mut Coeffs, l: usize, v: &[f64; 6]) {
+    let [j1, j2, k, g1, g2, det0] = *v;
+    (c.j1[l], c.j2[l], c.k[l], c.g1[l], c.g2[l], c.det0[l]) = (j1, j2, k, g1, g2, det0);
+}
+
 /// The coefficients of one pendulum, bit for bit those its right-hand side uses.
-fn coefficients(p: &Pendulum) -> [f64; 6] {
+pub(crate) fn coefficients(p: &Pendulum) -> [f64; 6] {
     let [j1, j2, k, g1, g2] = p.coefficients();
     let [a, b] = *p.links();
     // Pendulum::rigid's J1 J2 − K², operation for operation.
@@ -208,13 +318,14 @@ impl Tile {
     }
 }
 
-/// The step sizes of `dpend_ode::Rk4` on `[0, t_end]`: `(hs, t_new, last)`.
+/// The step sizes of `dpend_ode::Rk4` (and `Gauss`) at step `dt` on
+/// `[0, t_end]`: `(hs, t_new, last)`.
 #[inline(always)]
-fn next_step(t: f64, o: &Options) -> (f64, f64, bool) {
-    let remaining = o.t_end - t;
-    let last = o.dt * (1.0 + 1e-12) >= remaining;
-    let hs = if last { remaining } else { o.dt };
-    (hs, if last { o.t_end } else { t + hs }, last)
+pub(crate) fn next_step(t: f64, dt: f64, t_end: f64) -> (f64, f64, bool) {
+    let remaining = t_end - t;
+    let last = dt * (1.0 + 1e-12) >= remaining;
+    let hs = if last { remaining } else { dt };
+    (hs, if last { t_end } else { t + hs }, last)
 }
 
 /// Integrate one tile of `members` and write `q.width()` values per member to `out`.
@@ -258,21 +369,40 @@ pub fn run_tile(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64
 /// [`run_tile`]'s work, inlined into each of pulp's feature-specific copies.
 #[inline(always)]
 fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) {
+    let dt = match opts.method {
+        Method::Rk4 { dt } => dt,
+        Method::Gl4 { dt } => return crate::gl4::tile(q, members, dt, opts.t_end, out),
+        Method::Dopri5 { rtol, atol } => {
+            return crate::dp5::tile(q, members, opts.t_end, rtol, atol, out)
+        }
+    };
+    let opts = &Rk4Options {
+        dt,
+        t_end: opts.t_end,
+    };
     match *q {
         Quantity::FlipTime => flip_tile(members, opts, out),
         Quantity::Ftle { d0, renorm_steps } => ftle_tile(members, opts, d0, renorm_steps, out),
-        Quantity::EnergyError | Quantity::FinalState => {
+        Quantity::EnergyError | Quantity::FinalState | Quantity::Work => {
             let starts: Vec<_> = members.iter().enumerate().map(|(i, m)| (i, m.y0)).collect();
             let mut tile = Tile::new(members, &starts);
             let mut t = 0.0;
+            let mut steps = 0u64;
             while t != opts.t_end {
-                let (hs, t_new, _) = next_step(t, opts);
+                let (hs, t_new, _) = next_step(t, opts.dt, opts.t_end);
                 tile.step(members, hs, None);
                 t = t_new;
+                steps += 1;
             }
             for (i, m) in members.iter().enumerate() {
                 let y: [f64; 4] = std::array::from_fn(|j| get(&tile.y, i, j));
-                if *q == Quantity::FinalState {
+                if *q == Quantity::Work {
+                    let nan = y.iter().any(|v| !v.is_finite());
+                    let v = |x: f64| if nan { f64::NAN } else { x };
+                    out[3 * i] = v(steps as f64);
+                    out[3 * i + 1] = v(0.0);
+                    out[3 * i + 2] = v((1 + 4 * steps) as f64);
+                } else if *q == Quantity::FinalState {
                     out[4 * i..4 * i + 4].copy_from_slice(&y);
                 } else {
                     let h0 = m.pendulum.energy(&m.y0).total;
@@ -290,7 +420,7 @@ fn flipped(y: &[f64; 2]) -> bool {
 }
 
 #[inline(always)]
-fn flip_tile(members: &[Member], opts: &Options, out: &mut [f64]) {
+fn flip_tile(members: &[Member], opts: &Rk4Options, out: &mut [f64]) {
     let mut starts = Vec::with_capacity(members.len());
     for (i, m) in members.iter().enumerate() {
         if flipped(&[m.y0[0], m.y0[1]]) {
@@ -307,7 +437,7 @@ fn flip_tile(members: &[Member], opts: &Options, out: &mut [f64]) {
     let mut y_old = tile.y.clone();
     let mut t = 0.0;
     while t != opts.t_end && tile.n > 0 {
-        let (hs, t_new, _) = next_step(t, opts);
+        let (hs, t_new, _) = next_step(t, opts.dt, opts.t_end);
         tile.step(members, hs, Some(&mut y_old));
         // Which lanes flipped: a vectorised test per chunk, then the rare
         // finished lanes one by one (swapped out for the last running lane,
@@ -364,7 +494,7 @@ pub fn crossing(t: f64, hs: f64, old: [f64; 2], new: [f64; 2]) -> f64 {
 }
 
 #[inline(always)]
-fn ftle_tile(members: &[Member], opts: &Options, d0: f64, every: usize, out: &mut [f64]) {
+fn ftle_tile(members: &[Member], opts: &Rk4Options, d0: f64, every: usize, out: &mut [f64]) {
     let n = members.len();
     let npad = n.div_ceil(LANES) * LANES;
     let e = 0.5 * d0;
@@ -385,7 +515,7 @@ fn ftle_tile(members: &[Member], opts: &Options, d0: f64, every: usize, out: &mu
     let mut k = 0usize;
     let every = every.max(1);
     while t != opts.t_end {
-        let (hs, t_new, last) = next_step(t, opts);
+        let (hs, t_new, last) = next_step(t, opts.dt, opts.t_end);
         tile.step(members, hs, None);
         k += 1;
         if k % every == 0 || last {

@@ -26,16 +26,18 @@
 //! let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81)?;
 //! let starts = [[0.1, 0.0, 0.0, 0.0], [3.0, 3.0, 0.0, 0.0]];
 //! let mut flip = [0.0; 2];
-//! let opts = Options { dt: 0.01, t_end: 10.0 };
+//! let opts = Options::rk4(0.01, 10.0);
 //! run(&Quantity::FlipTime, 2, |i| Member { pendulum: p, y0: starts[i] }, &opts, &mut flip);
 //! assert_eq!(flip[0], 10.0); // too little energy to flip: capped at T
 //! assert!(flip[1] < 10.0);
 //! # Ok::<(), dpend_models::ModelError>(())
 //! ```
 
+pub mod dp5;
 pub mod engine;
+pub mod gl4;
 pub mod lanes;
 pub mod map;
 
-pub use engine::{run, run_tile, Member, Options, Quantity, TILE};
+pub use engine::{run, run_tile, Member, Method, Options, Quantity, TILE};
 pub use map::{shard_rows, with_param, Axis, MapSpec, Param};

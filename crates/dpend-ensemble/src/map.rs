@@ -1,7 +1,7 @@
 //! Maps: one value (or the final state) per point of a grid over two axes,
 //! each an initial angle or angular velocity or a model parameter.
 
-use crate::engine::{self, Member, Options, Quantity};
+use crate::engine::{self, Member, Method, Options, Quantity};
 use dpend_models::{Link, ModelError, ModelKind, Pendulum};
 use std::ops::Range;
 
@@ -133,7 +133,7 @@ pub struct MapSpec {
     pub start: [f64; 4],
     /// What each point reports.
     pub quantity: Quantity,
-    /// Step and end time.
+    /// Method and end time.
     pub options: Options,
 }
 
@@ -179,12 +179,24 @@ impl MapSpec {
     /// # Errors
     /// The first point the model rejects.
     pub fn validate(&self) -> Result<(), ModelError> {
-        let ok = |v: f64| v > 0.0 && v.is_finite();
-        if !(ok(self.options.dt) && ok(self.options.t_end)) {
+        let t_end = self.options.t_end;
+        if !(t_end > 0.0 && t_end.is_finite()) {
             return Err(ModelError::InvalidParameter {
-                field: "dt/t_end",
-                value: self.options.dt.min(self.options.t_end),
-                allowed: "must be finite numbers > 0",
+                field: "t_end",
+                value: t_end,
+                allowed: "must be a finite number > 0",
+            });
+        }
+        if let Err((field, allowed)) = self.options.method.check() {
+            let value = match (field, self.options.method) {
+                (_, Method::Rk4 { dt } | Method::Gl4 { dt }) => dt,
+                ("atol", Method::Dopri5 { atol, .. }) => atol,
+                (_, Method::Dopri5 { rtol, .. }) => rtol,
+            };
+            return Err(ModelError::InvalidParameter {
+                field,
+                value,
+                allowed,
             });
         }
         let rows: Vec<usize> = if self.x.param.is_model() || self.y.param.is_model() {

@@ -90,7 +90,7 @@ fn lanes_equal_the_single_solver_bit_for_bit() {
         })
         .collect();
     for (dt, t_end) in [(0.01, 5.0), (0.013, 3.0)] {
-        let opts = Options { dt, t_end };
+        let opts = Options::rk4(dt, t_end);
         let mut out = vec![0.0; 4 * ys.len()];
         let member = |i: usize| Member {
             pendulum: pends[i],
@@ -127,10 +127,7 @@ fn huge_angles_fall_back_bit_for_bit() {
         [9e5, -2e6, 0.0, 1.0],
         [0.1, 0.2, 0.0, 0.0],
     ];
-    let opts = Options {
-        dt: 0.01,
-        t_end: 1.0,
-    };
+    let opts = Options::rk4(0.01, 1.0);
     let mut out = vec![0.0; 12];
     run(
         &Quantity::FinalState,
@@ -173,10 +170,7 @@ fn flip_reference(p: &Pendulum, y0: [f64; 4], t_end: f64, dt: f64) -> f64 {
 fn flip_times_equal_the_scalar_loop() {
     let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap();
     let ys = starts(517, 99);
-    let opts = Options {
-        dt: 0.01,
-        t_end: 10.0,
-    };
+    let opts = Options::rk4(0.01, 10.0);
     let mut out = vec![0.0; ys.len()];
     run(
         &Quantity::FlipTime,
@@ -222,10 +216,7 @@ fn flip_times_of_known_starts() {
         base: p,
         start: [0.0; 4],
         quantity: Quantity::FlipTime,
-        options: Options {
-            dt: 0.01,
-            t_end: 20.0,
-        },
+        options: Options::rk4(0.01, 20.0),
     };
     spec.validate().unwrap();
     let mut out = vec![0.0; spec.len()];
@@ -254,10 +245,7 @@ fn flip_times_of_known_starts() {
             pendulum: p,
             y0: ys[i],
         },
-        &Options {
-            dt: 0.01,
-            t_end: 20.0,
-        },
+        &Options::rk4(0.01, 20.0),
         &mut f,
     );
     assert!(f[0] > 0.0 && f[0] < 10.0, "{}", f[0]);
@@ -271,10 +259,7 @@ fn flip_times_of_known_starts() {
             pendulum: p,
             y0: [3.2, 0.0, 0.0, 0.0],
         },
-        &Options {
-            dt: 0.01,
-            t_end: 1.0,
-        },
+        &Options::rk4(0.01, 1.0),
         &mut z,
     );
     assert_eq!(z[0], 0.0);
@@ -300,10 +285,7 @@ fn ftle_separates_regular_from_chaotic() {
             pendulum: p,
             y0: ys[i],
         },
-        &Options {
-            dt: 0.01,
-            t_end: 50.0,
-        },
+        &Options::rk4(0.01, 50.0),
         &mut out,
     );
     assert!(out[0].abs() < 0.2 && out[2].abs() < 0.2, "{out:?}");
@@ -330,10 +312,7 @@ fn row_blocks_compose_to_the_whole_map() {
         base: p,
         start: [0.0, 1.0, 0.0, 0.0],
         quantity: Quantity::FinalState,
-        options: Options {
-            dt: 0.02,
-            t_end: 2.0,
-        },
+        options: Options::rk4(0.02, 2.0),
     };
     spec.validate().unwrap();
     let mut whole = vec![0.0; spec.len() * 4];

@@ -1,0 +1,498 @@
+//! Adaptive Dormand–Prince 5(4) on [`LANES`] pendulums, a step size per lane.
+//!
+//! Every lane is an independent [`dpend_ode::Dopri5`] run on `Pendulum` from
+//! t = 0 to `t_end` with scalar tolerances: its own time, step size, PI
+//! controller ([`dpend_ode::PiController`], DOPRI5's constants, one per
+//! lane) and counters. A chunk makes one *attempt* for all its lanes at
+//! once, each with its own step; the stages are the vectorised lane loops
+//! (the operations of `Dopri5::step`, per-lane step sizes), and then every
+//! lane accepts or rejects on its own error norm. The initial step is the
+//! single solver's (Hairer's `HINIT`, read from a `Dopri5` set up for that
+//! start), the attempts are clipped to land exactly on `t_end` as `Dopri5`
+//! does (within 1 % of the end, the step is stretched to reach it), so each
+//! lane's state at `t_end` is bit for bit `Dopri5`'s (tested).
+//!
+//! A lane that finishes (reaches `t_end`, flips, or fails where `Dopri5`
+//! would return an error) is written out and *refilled* with the next
+//! pendulum of the tile, so the vectors stay full while lanes need very
+//! different numbers of steps; the tile ends when its queue is empty and
+//! every lane is done. Which lane a pendulum lands in never changes its
+//! bits.
+
+use crate::engine::{coefficients, set_coefficients, Member, Quantity};
+use crate::gl4::rhs_guarded;
+use crate::lanes::{Coeffs, State, LANES, V};
+use dpend_models::Pendulum;
+use dpend_ode::dopri5::tableau::*;
+use dpend_ode::{Dopri5, Dopri5Options, PiController, StepDecision, Stepper, System};
+use std::f64::consts::PI;
+
+/// Chunks of lanes that one tile keeps in flight.
+const CHUNKS: usize = 4;
+/// `Dopri5Options::default().max_steps`.
+const MAX_STEPS: u64 = 100_000_000;
+
+/// `y + h Σ c_j k_j` lane by lane with a step per lane: the operations of
+/// `dpend_ode`'s `axpy_n` (older stages first, the newest last).
+#[inline(always)]
+fn axpy_v<const M: usize>(y: &State, h: &V, coef: [f64; M], k: [&State; M]) -> State {
+    let mut out = *y;
+    for n in 0..4 {
+        for l in 0..LANES {
+            let h_last = h[l] * coef[M - 1];
+            if M > 1 {
+                let mut acc = -0.0;
+                for j in 0..M - 1 {
+                    acc += coef[j] * k[j][n][l];
+                }
+                out[n][l] += h[l] * acc;
+            }
+            out[n][l] += h_last * k[M - 1][n][l];
+        }
+    }
+    out
+}
+
+/// The stages of one attempt from `y` with first stage `k1` and steps `hs`:
+/// `([k1, k3, k4, k5, k6, k7], y_new)`.
+#[inline(always)]
+fn stages<F>(c: &Coeffs, y: &State, k1: &State, hs: &V, scalar: &F) -> ([State; 6], State)
+where
+    F: Fn(usize, &[f64; 4]) -> [f64; 4],
+{
+    let mut y2 = *y;
+    for n in 0..4 {
+        for l in 0..LANES {
+            y2[n][l] += hs[l] * (A21 * k1[n][l]);
+        }
+    }
+    let k2 = rhs_guarded(c, &y2, scalar);
+    let k3 = rhs_guarded(c, &axpy_v(y, hs, [A31, A32], [k1, &k2]), scalar);
+    let k4 = rhs_guarded(c, &axpy_v(y, hs, [A41, A42, A43], [k1, &k2, &k3]), scalar);
+    let k5 = rhs_guarded(
+        c,
+        &axpy_v(y, hs, [A51, A52, A53, A54], [k1, &k2, &k3, &k4]),
+        scalar,
+    );
+    let k6 = rhs_guarded(
+        c,
+        &axpy_v(y, hs, [A61, A62, A63, A64, A65], [k1, &k2, &k3, &k4, &k5]),
+        scalar,
+    );
+    let y_new = axpy_v(y, hs, [A71, A73, A74, A75, A76], [k1, &k3, &k4, &k5, &k6]);
+    let k7 = rhs_guarded(c, &y_new, scalar);
+    ([*k1, k3, k4, k5, k6, k7], y_new)
+}
+
+/// One chunk of lanes: each lane an independent `Dopri5` run (and, for
+/// FTLE, its twin, stepped with the lane's steps).
+#[derive(Debug, Clone)]
+struct Chunk {
+    c: Coeffs,
+    t: V,
+    h: V,
+    y: State,
+    f: State,
+    ctrl: [PiController; LANES],
+    live: [bool; LANES],
+    who: [usize; LANES],
+    accepted: [u64; LANES],
+    rejected: [u64; LANES],
+    /// Evaluations of the set-up (`f(y0)` and the initial-step guess).
+    evals0: [u64; LANES],
+    /// The twin trajectory (FTLE): state, first stage, Σ ln(d/d0), accepted
+    /// steps since the last renormalisation.
+    ty: State,
+    tf: State,
+    acc: V,
+    since: [usize; LANES],
+}
+
+/// What an attempt did, lane by lane, and its stages (for the dense output).
+struct Outcome {
+    accepted: [bool; LANES],
+    finished: [bool; LANES],
+    failed: [bool; LANES],
+    hs: V,
+    t_old: V,
+    y_old: State,
+    k: [State; 6],
+}
+
+/// The settings every lane shares.
+struct Setup<'a> {
+    members: &'a [Member],
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+    opts: Option<Dopri5Options<4>>,
+    q: Quantity,
+}
+
+impl Chunk {
+    fn empty() -> Self {
+        let z = [0.0; LANES];
+        let s = [z; 4];
+        Self {
+            c: Coeffs {
+                j1: z,
+                j2: z,
+                k: z,
+                g1: z,
+                g2: z,
+                det0: z,
+            },
+            t: z,
+            h: z,
+            y: s,
+            f: s,
+            ctrl: [PiController::new(ERROR_ORDER + 1); LANES],
+            live: [false; LANES],
+            who: [0; LANES],
+            accepted: [0; LANES],
+            rejected: [0; LANES],
+            evals0: [0; LANES],
+            ty: s,
+            tf: s,
+            acc: z,
+            since: [0; LANES],
+        }
+    }
+
+    /// Start lane `l` on member `m`; false when `Dopri5` rejects the start.
+    fn load(&mut self, l: usize, m: usize, s: &Setup) -> bool {
+        let Member { pendulum: p, y0 } = s.members[m];
+        let Some(opts) = s.opts else { return false };
+        let Ok(d) = Dopri5::new(p, 0.0, y0, s.t_end, opts) else {
+            return false;
+        };
+        set_coefficients(&mut self.c, l, &coefficients(&p));
+        let f = *d.derivative();
+        for j in 0..4 {
+            self.y[j][l] = y0[j];
+            self.f[j][l] = f[j];
+        }
+        self.t[l] = 0.0;
+        self.h[l] = d.next_step_size();
+        self.ctrl[l] = PiController::new(ERROR_ORDER + 1);
+        self.live[l] = true;
+        self.who[l] = m;
+        self.accepted[l] = 0;
+        self.rejected[l] = 0;
+        self.evals0[l] = d.stats().n_eval;
+        if let Quantity::Ftle { d0, .. } = s.q {
+            let e = 0.5 * d0;
+            let ty = [y0[0] + e, y0[1] + e, y0[2] + e, y0[3] + e];
+            let tf = p.rhs(0.0, &ty);
+            for j in 0..4 {
+                self.ty[j][l] = ty[j];
+                self.tf[j][l] = tf[j];
+            }
+            self.acc[l] = 0.0;
+            self.since[l] = 0;
+        }
+        true
+    }
+
+    /// One attempt of every live lane (and of its twin when `TWIN`).
+    #[inline(always)]
+    fn attempt<const TWIN: bool>(&mut self, s: &Setup) -> Outcome {
+        let members = s.members;
+        let who = self.who;
+        let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+        let (t_end, h_max) = (s.t_end, s.t_end);
+        let mut hs: V = [0.0; LANES];
+        let mut last = [false; LANES];
+        let mut failed = [false; LANES];
+        for l in 0..LANES {
+            if !self.live[l] {
+                continue;
+            }
+            // setup::attempt_size and setup::check_attempt of dpend-ode.
+            let remaining = t_end - self.t[l];
+            let h = self.h[l].min(h_max);
+            let (h, end) = if h * 1.01 >= remaining {
+                (remaining, true)
+            } else {
+                (h, false)
+            };
+            let t = self.t[l];
+            if self.accepted[l] + self.rejected[l] >= MAX_STEPS
+                || h <= 10.0 * f64::EPSILON * t.abs()
+                || h <= 0.0
+                || !h.is_finite()
+            {
+                failed[l] = true;
+                self.live[l] = false;
+                continue;
+            }
+            hs[l] = h;
+            last[l] = end;
+        }
+        let y = self.y;
+        let (k, y_new) = stages(&self.c, &y, &self.f, &hs, &scalar);
+        let [k1, k3, k4, k5, k6, k7] = &k;
+        let err_old = axpy_v(
+            &[[-0.0; LANES]; 4],
+            &hs,
+            [E1, E3, E4, E5, E6],
+            [k1, k3, k4, k5, k6],
+        );
+        // Dopri5's error_norm_sq_fsal: the scaled errors, summed pairwise.
+        let mut sq = [[0.0; LANES]; 4];
+        for n in 0..4 {
+            for l in 0..LANES {
+                let inv = 1.0 / (s.atol + s.rtol * y[n][l].abs().max(y_new[n][l].abs()));
+                let e = err_old[n][l] * inv + ((hs[l] * E7) * inv) * k7[n][l];
+                sq[n][l] = e * e;
+            }
+        }
+        let mut err2: V = [0.0; LANES];
+        let mut finite = [true; LANES];
+        for l in 0..LANES {
+            err2[l] = ((sq[0][l] + sq[1][l]) + (sq[2][l] + sq[3][l])) * (1.0 / 4.0);
+            for n in 0..4 {
+                finite[l] &= y_new[n][l].is_finite() && k7[n][l].is_finite();
+            }
+        }
+        let twin = if TWIN {
+            Some(stages(&self.c, &self.ty, &self.tf, &hs, &scalar))
+        } else {
+            None
+        };
+        let mut accepted = [false; LANES];
+        let t_old = self.t;
+        for l in 0..LANES {
+            if !self.live[l] {
+                continue;
+            }
+            let e2 = if finite[l] { err2[l] } else { f64::NAN };
+            match self.ctrl[l].decide_squared(e2, hs[l]) {
+                StepDecision::Accept { next_h } => {
+                    accepted[l] = true;
+                    self.t[l] = if last[l] { t_end } else { self.t[l] + hs[l] };
+                    self.h[l] = next_h;
+                    self.accepted[l] += 1;
+                }
+                StepDecision::Reject { retry_h } => {
+                    self.h[l] = retry_h;
+                    self.rejected[l] += 1;
+                }
+            }
+        }
+        for n in 0..4 {
+            for l in 0..LANES {
+                self.y[n][l] = if accepted[l] { y_new[n][l] } else { y[n][l] };
+                self.f[n][l] = if accepted[l] { k7[n][l] } else { self.f[n][l] };
+            }
+        }
+        if let Some((tk, ty_new)) = twin {
+            for n in 0..4 {
+                for l in 0..LANES {
+                    self.ty[n][l] = if accepted[l] {
+                        ty_new[n][l]
+                    } else {
+                        self.ty[n][l]
+                    };
+                    self.tf[n][l] = if accepted[l] {
+                        tk[5][n][l]
+                    } else {
+                        self.tf[n][l]
+                    };
+                }
+            }
+        }
+        let mut finished = [false; LANES];
+        for l in 0..LANES {
+            finished[l] = accepted[l] && last[l];
+        }
+        Outcome {
+            accepted,
+            finished,
+            failed,
+            hs,
+            t_old,
+            y_old: y,
+            k,
+        }
+    }
+
+    /// Renormalise lane `l`'s twin back to `d0` (Benettin), adding ln(d/d0).
+    fn renormalise(&mut self, l: usize, d0: f64, p: &Pendulum) {
+        let mut d2 = 0.0;
+        for j in 0..4 {
+            let dj = self.ty[j][l] - self.y[j][l];
+            d2 += dj * dj;
+        }
+        let d = d2.sqrt();
+        self.acc[l] += (d / d0).ln();
+        let r = d0 / d;
+        let mut ty = [0.0; 4];
+        for (j, v) in ty.iter_mut().enumerate() {
+            *v = self.y[j][l] + (self.ty[j][l] - self.y[j][l]) * r;
+        }
+        let tf = p.rhs(0.0, &ty);
+        for j in 0..4 {
+            self.ty[j][l] = ty[j];
+            self.tf[j][l] = tf[j];
+        }
+        self.since[l] = 0;
+    }
+}
+
+/// Where |θ| first passes π within an accepted step of lane `l`: Brent on
+/// `Dopri5`'s continuous extension (the dense output of the step, order 4)
+/// for each angle that ended beyond π, the earlier one.
+fn dense_crossing(o: &Outcome, y_new: &State, l: usize) -> f64 {
+    let hs = o.hs[l];
+    let [k1, k3, k4, k5, k6, k7] = &o.k;
+    let mut best = f64::INFINITY;
+    for j in 0..2 {
+        if y_new[j][l].abs() <= PI {
+            continue;
+        }
+        // Dopri5's CONTD5 coefficients for this component.
+        let y = o.y_old[j][l];
+        let ydiff = y_new[j][l] - y;
+        let bspl = hs * k1[j][l] - ydiff;
+        let r3 = ydiff - hs * k7[j][l] - bspl;
+        let r4 = hs
+            * (D1 * k1[j][l]
+                + D3 * k3[j][l]
+                + D4 * k4[j][l]
+                + D5 * k5[j][l]
+                + D6 * k6[j][l]
+                + D7 * k7[j][l]);
+        let u = |th: f64| {
+            let th1 = 1.0 - th;
+            y + th * (ydiff + th1 * (bspl + th * (r3 + th1 * r4)))
+        };
+        let g = |th: f64| u(th).abs() - PI;
+        let (g0, g1) = (g(0.0), g(1.0));
+        let th = if g1 <= 0.0 {
+            1.0
+        } else {
+            dpend_ode::brent(g, 0.0, 1.0, g0, g1, 1e-15)
+        };
+        best = best.min(o.t_old[l] + th * hs);
+    }
+    best
+}
+
+/// Write the values of the finished lane `l` of `ch`.
+fn finish(ch: &Chunk, l: usize, s: &Setup, out: &mut [f64], flip: Option<f64>) {
+    let i = ch.who[l];
+    let m = &s.members[i];
+    let y: [f64; 4] = std::array::from_fn(|j| ch.y[j][l]);
+    match s.q {
+        Quantity::FlipTime => out[i] = flip.unwrap_or(s.t_end),
+        Quantity::Ftle { .. } => out[i] = ch.acc[l] / s.t_end,
+        Quantity::EnergyError => {
+            let h0 = m.pendulum.energy(&m.y0).total;
+            let h = m.pendulum.energy(&y).total;
+            out[i] = (h - h0).abs() / m.pendulum.energy_scale(h0);
+        }
+        Quantity::FinalState => out[4 * i..4 * i + 4].copy_from_slice(&y),
+        Quantity::Work => {
+            let attempts = ch.accepted[l] + ch.rejected[l];
+            out[3 * i] = ch.accepted[l] as f64;
+            out[3 * i + 1] = ch.rejected[l] as f64;
+            out[3 * i + 2] = (ch.evals0[l] + 6 * attempts) as f64;
+        }
+    }
+}
+
+/// Integrate one tile with Dopri5 lanes; `q.width()` values per member.
+#[inline(always)]
+pub(crate) fn tile(
+    q: &Quantity,
+    members: &[Member],
+    t_end: f64,
+    rtol: f64,
+    atol: f64,
+    out: &mut [f64],
+) {
+    let w = q.width();
+    let s = Setup {
+        members,
+        t_end,
+        rtol,
+        atol,
+        opts: Dopri5Options::with_tol(rtol, atol).ok(),
+        q: *q,
+    };
+    let mut queue = Vec::with_capacity(members.len());
+    for (i, m) in members.iter().enumerate() {
+        if *q == Quantity::FlipTime && (m.y0[0].abs() > PI || m.y0[1].abs() > PI) {
+            out[i] = 0.0;
+        } else {
+            queue.push(i);
+        }
+    }
+    queue.reverse();
+    let fail = |i: usize, out: &mut [f64]| out[w * i..w * i + w].fill(f64::NAN);
+    // Load lane l of ch with the next member that starts; false when none is left.
+    let next = |ch: &mut Chunk, l: usize, queue: &mut Vec<usize>, out: &mut [f64]| {
+        while let Some(i) = queue.pop() {
+            if ch.load(l, i, &s) {
+                return true;
+            }
+            fail(i, out);
+        }
+        ch.live[l] = false;
+        false
+    };
+    let nch = queue.len().div_ceil(LANES).clamp(1, CHUNKS);
+    let mut chunks = vec![Chunk::empty(); nch];
+    for ch in chunks.iter_mut() {
+        for l in 0..LANES {
+            next(ch, l, &mut queue, out);
+        }
+    }
+    let (ftle, every) = match *q {
+        Quantity::Ftle { d0, renorm_steps } => (Some(d0), renorm_steps.max(1)),
+        _ => (None, 1),
+    };
+    loop {
+        let mut running = false;
+        for ch in chunks.iter_mut() {
+            if !ch.live.iter().any(|&a| a) {
+                continue;
+            }
+            running = true;
+            let o = if ftle.is_some() {
+                ch.attempt::<true>(&s)
+            } else {
+                ch.attempt::<false>(&s)
+            };
+            for l in 0..LANES {
+                if o.failed[l] {
+                    fail(ch.who[l], out);
+                    next(ch, l, &mut queue, out);
+                    continue;
+                }
+                if !o.accepted[l] {
+                    continue;
+                }
+                if let Some(d0) = ftle {
+                    ch.since[l] += 1;
+                    if ch.since[l] >= every || o.finished[l] {
+                        let p = members[ch.who[l]].pendulum;
+                        ch.renormalise(l, d0, &p);
+                    }
+                }
+                let mut flip = None;
+                if *q == Quantity::FlipTime && (ch.y[0][l].abs() > PI || ch.y[1][l].abs() > PI) {
+                    flip = Some(dense_crossing(&o, &ch.y, l));
+                }
+                if flip.is_some() || o.finished[l] {
+                    finish(ch, l, &s, out, flip);
+                    next(ch, l, &mut queue, out);
+                }
+            }
+        }
+        if !running {
+            break;
+        }
+    }
+}
