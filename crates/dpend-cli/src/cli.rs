@@ -326,16 +326,16 @@ pub struct SolverArgs {
     /// Spacing of the output samples, s, > 0 (taken from dense output; does not shorten steps) [preset's, else 0.01].
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Integrator [simulate: dopri5; poincare: dop853].
+    /// Integrator [simulate: dopri5; poincare: dop853; map: rk4 (map takes rk4, gauss4, dopri5)].
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    /// Relative tolerance (dopri5, dop853), in [0, 1) [simulate: 1e-10; poincare: 1e-11].
+    /// Relative tolerance (dopri5, dop853), in [0, 1) [simulate: 1e-10; poincare: 1e-11; map: 1e-9].
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance (dopri5, dop853), >= 0 [simulate: 1e-10; poincare: 1e-11].
+    /// Absolute tolerance (dopri5, dop853), >= 0 [simulate: 1e-10; poincare: 1e-11; map: 1e-9].
     #[arg(long)]
     pub atol: Option<f64>,
-    /// Fixed step size (rk4, gauss4, gauss6), s, > 0 [default 1e-3 for rk4, 1e-2 for gauss4/gauss6].
+    /// Fixed step size (rk4, gauss4, gauss6), s, > 0 [default 1e-3 for rk4, 1e-2 for gauss4/gauss6; map: 1e-2].
     #[arg(long)]
     pub step: Option<f64>,
     /// Largest step size (dopri5, dop853), s, > 0 [default: none].
@@ -356,7 +356,9 @@ pub enum MethodArg {
     Dop853,
     /// Classical Runge–Kutta, 4th order, fixed step (--step).
     Rk4,
-    /// Gauss–Legendre, 2 stages, order 4: implicit, symplectic, fixed step (--step); energy error stays bounded.
+    /// Gauss–Legendre, 2 stages, order 4: implicit, symplectic, fixed step (--step); energy error stays bounded. Also `gl4`.
+    #[value(alias = "gl4")]
+    #[serde(alias = "gl4")]
     Gauss4,
     /// Gauss–Legendre, 3 stages, order 6: implicit, symplectic, fixed step (--step).
     Gauss6,

@@ -6,7 +6,7 @@ use crate::cli::{MethodArg, ModelArgs, SolverArgs, StateArgs};
 use crate::config::{layered, Sources, UsageError};
 use clap::{Args, ValueEnum};
 use dpend::models::Pendulum;
-use dpend_ensemble::{shard_rows, Axis, MapSpec, Options, Param, Quantity, TILE};
+use dpend_ensemble::{shard_rows, Axis, MapSpec, Method, Options, Param, Quantity, TILE};
 use serde_json::{json, Value};
 use std::fs::File;
 use std::io::{BufReader, BufWriter, IsTerminal, Read, Write};
@@ -19,10 +19,12 @@ pub enum MapKind {
     Flip,
     /// Finite-time Lyapunov exponent over [0, T], 1/s (renormalised twin trajectory).
     Ftle,
-    /// Relative energy error |H(T) − H(0)| / |H(0)| of RK4 at T.
+    /// Relative energy error |H(T) − H(0)| / |H(0)| of the method at T.
     EnergyError,
     /// Canonical state (θ1, θ2, p1, p2) at T: shape (ny, nx, 4).
     Final,
+    /// The integrator's work to T: accepted steps, rejected attempts, right-hand-side evaluations; shape (ny, nx, 3).
+    Work,
 }
 
 impl MapKind {
@@ -32,6 +34,7 @@ impl MapKind {
             MapKind::Ftle => "ftle",
             MapKind::EnergyError => "energy-error",
             MapKind::Final => "final",
+            MapKind::Work => "work",
         }
     }
 }
@@ -60,7 +63,7 @@ pub struct MapArgs {
     /// Initial separation of the twin trajectory (ftle).
     #[arg(long, default_value_t = 1e-8)]
     pub d0: f64,
-    /// RK4 steps between renormalisations of the twin (ftle).
+    /// Steps between renormalisations of the twin (ftle; accepted steps of each pendulum with dopri5), >= 1.
     #[arg(long, default_value_t = 10)]
     pub renorm: usize,
     /// Start from a named scenario (see `dpend presets`) for everything the axes leave alone.
@@ -206,19 +209,60 @@ fn axis_json(a: &Axis) -> Value {
     json!({"name": a.param.name(), "from": a.from, "to": a.to, "n": a.n, "unit": unit})
 }
 
+/// Default tolerances of `dpend map --method dopri5`.
+const MAP_TOL: f64 = 1e-9;
+
+/// The integrator of `dpend map` from `--method`, `--step`, `--rtol`, `--atol`.
+fn map_method(s: &SolverArgs) -> Result<Method, UsageError> {
+    let kind = s.method.unwrap_or(MethodArg::Rk4);
+    let method = match kind {
+        MethodArg::Rk4 | MethodArg::Gauss4 => {
+            for (name, v) in [("rtol", s.rtol), ("atol", s.atol)] {
+                if v.is_some() {
+                    return usage(format!(
+                        "`{name}` applies only to --method dopri5 (rk4 and gauss4 take --step)"
+                    ));
+                }
+            }
+            let dt = s.step.unwrap_or(0.01);
+            if kind == MethodArg::Rk4 {
+                Method::Rk4 { dt }
+            } else {
+                Method::Gl4 { dt }
+            }
+        }
+        MethodArg::Dopri5 => {
+            if s.step.is_some() {
+                return usage(
+                    "`step` applies only to the fixed-step methods rk4 and gauss4 (dopri5 chooses its own steps; set --rtol, --atol)",
+                );
+            }
+            Method::Dopri5 {
+                rtol: s.rtol.unwrap_or(MAP_TOL),
+                atol: s.atol.unwrap_or(MAP_TOL),
+            }
+        }
+        MethodArg::Dop853 | MethodArg::Gauss6 => return usage(
+            "dpend map integrates with --method rk4, gauss4 (gl4) or dopri5 (not dop853 or gauss6)",
+        ),
+    };
+    if let Err((field, allowed)) = method.check() {
+        let (flag, value) = match (field, method) {
+            (_, Method::Rk4 { dt } | Method::Gl4 { dt }) => ("step", dt),
+            ("atol", Method::Dopri5 { atol, .. }) => ("atol", atol),
+            (_, Method::Dopri5 { rtol, .. }) => ("rtol", rtol),
+        };
+        return usage(format!("`{flag}` = {value}: {allowed}"));
+    }
+    Ok(method)
+}
+
 /// `dpend map`.
 ///
 /// # Errors
 /// A [`UsageError`] for bad flags; I/O errors.
 pub fn map(args: &MapArgs) -> anyhow::Result<()> {
-    if let Some(m) = args.solver.method {
-        if m != MethodArg::Rk4 {
-            return Err(UsageError(
-                "dpend map integrates with fixed-step RK4 only (--method rk4, --step H)".into(),
-            )
-            .into());
-        }
-    }
+    let method = map_method(&args.solver)?;
     let x = axis("x", &args.x, args.state.degrees)?;
     let y = axis("y", &args.y, args.state.degrees)?;
     if x.param == y.param {
@@ -244,12 +288,10 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     let y0 = lay.initial_state(&base)?;
     let start = base.velocity_state(&y0);
     let t_end = lay.t_end(false, 10.0)?;
-    let dt = args.solver.step.unwrap_or(0.01);
-    if !(dt > 0.0 && dt.is_finite()) {
-        return usage(format!("`step` = {dt}: must be a finite number > 0")).map_err(Into::into);
-    }
-    if t_end / dt > 1e9 {
-        return usage("more than 1e9 steps: raise --step or lower --t-end").map_err(Into::into);
+    if let Method::Rk4 { dt } | Method::Gl4 { dt } = method {
+        if t_end / dt > 1e9 {
+            return usage("more than 1e9 steps: raise --step or lower --t-end").map_err(Into::into);
+        }
     }
     if !(args.d0 > 0.0 && args.d0 < 1.0) || args.renorm == 0 {
         return usage("--d0 must be in (0, 1) and --renorm >= 1").map_err(Into::into);
@@ -262,6 +304,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         },
         MapKind::EnergyError => Quantity::EnergyError,
         MapKind::Final => Quantity::FinalState,
+        MapKind::Work => Quantity::Work,
     };
     let spec = MapSpec {
         x,
@@ -269,7 +312,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         base,
         start,
         quantity,
-        options: Options::rk4(dt, t_end),
+        options: Options { method, t_end },
     };
     spec.validate().map_err(|e| UsageError(e.to_string()))?;
     let (k, n) = match &args.shard {
@@ -284,7 +327,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     }
     if let Some(png) = &args.png {
         if width > 1 {
-            return usage("--png draws one value per cell: not for `dpend map final`")
+            return usage("--png draws one value per cell: not for `dpend map final` or `work`")
                 .map_err(Into::into);
         }
         dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(e.to_string()))?;
@@ -329,7 +372,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     let meta = json!({
         "format": "dpend-map/1",
         "kind": args.kind.name(),
-        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s" },
+        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s", MapKind::Work => "accepted steps, rejected attempts, evaluations" },
         "shape": shape,
         "full_shape": if width > 1 { json!([y.n, x.n, width]) } else { json!([y.n, x.n]) },
         "rows": [rows.start, rows.end],
@@ -339,9 +382,17 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         "layout": "value[row][col]: row = y index, col = x index; x varies fastest",
         "pendulum": pendulum_json(&base),
         "start": {"theta1": start[0], "theta2": start[1], "omega1": start[2], "omega2": start[3]},
-        "method": "rk4", "step": dt, "t_end": t_end,
-        "ftle": if args.kind == MapKind::Ftle { json!({"d0": args.d0, "renorm_steps": args.renorm}) } else { Value::Null },
-        "flip": "time until |theta1| or |theta2| first exceeds pi (linear interpolation within the step), t_end if never",
+        "method": method.name(),
+        "step": match method { Method::Rk4 { dt } | Method::Gl4 { dt } => json!(dt), Method::Dopri5 { .. } => Value::Null },
+        "rtol": match method { Method::Dopri5 { rtol, .. } => json!(rtol), _ => Value::Null },
+        "atol": match method { Method::Dopri5 { atol, .. } => json!(atol), _ => Value::Null },
+        "t_end": t_end,
+        "ftle": if args.kind == MapKind::Ftle { json!({"d0": args.d0, "renorm_steps": args.renorm, "renorm_counts": if matches!(method, Method::Dopri5 { .. }) { "accepted steps of each pendulum" } else { "steps" }}) } else { Value::Null },
+        "flip": if matches!(method, Method::Dopri5 { .. }) {
+            "time until |theta1| or |theta2| first exceeds pi (root of the step's dense output), t_end if never"
+        } else {
+            "time until |theta1| or |theta2| first exceeds pi (linear interpolation within the step), t_end if never"
+        },
     });
     std::fs::write(
         side_file(&args.output),

@@ -258,13 +258,183 @@ fn bad_map_flags_are_usage_errors() {
             "--y",
             "theta2=0:1:3",
             "--method",
-            "dopri5",
+            "dop853",
             "--output",
             o,
         ],
     ] {
         dpend().args(&args).assert().code(2);
     }
+}
+
+/// Bad `--method` values and tolerances are usage errors naming the flag
+/// and the allowed range.
+#[test]
+fn bad_method_flags_name_the_flag() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("x.npy");
+    let o = o.to_str().unwrap();
+    let axes = ["map", "flip", "--x", "theta1=0:1:3", "--y", "theta2=0:1:3"];
+    for (extra, want) in [
+        (
+            vec!["--method", "dopri5", "--rtol", "1.5"],
+            "`rtol` = 1.5: must be finite, >= 0 and < 1",
+        ),
+        (
+            vec!["--method", "dopri5", "--atol", "-1"],
+            "`atol` = -1: must be finite and >= 0",
+        ),
+        (
+            vec!["--method", "dopri5", "--rtol", "0", "--atol", "0"],
+            "rtol and atol must not both be zero",
+        ),
+        (
+            vec!["--method", "dopri5", "--step", "0.01"],
+            "`step` applies only to the fixed-step methods",
+        ),
+        (
+            vec!["--method", "gl4", "--step", "-0.1"],
+            "`step` = -0.1: must be a finite number > 0",
+        ),
+        (
+            vec!["--method", "rk4", "--rtol", "1e-6"],
+            "`rtol` applies only to --method dopri5",
+        ),
+        (
+            vec!["--method", "gauss6"],
+            "--method rk4, gauss4 (gl4) or dopri5",
+        ),
+        (
+            vec!["--method", "euler"],
+            "invalid value 'euler' for '--method",
+        ),
+    ] {
+        let mut args = axes.to_vec();
+        args.extend_from_slice(&extra);
+        args.extend_from_slice(&["--output", o]);
+        let out = dpend().args(&args).assert().code(2).get_output().clone();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(want), "{extra:?}: {err}");
+    }
+}
+
+/// `--method gauss4` (or `gl4`) and `--method dopri5`: the values are the
+/// single-trajectory solvers' for each cell, bit for bit; the method and the
+/// tolerances are in the side file; shards merge to the whole map.
+#[test]
+fn map_methods_equal_the_single_solvers() {
+    use dpend::models::Pendulum;
+    use dpend::ode::{Dopri5, Dopri5Options, Gauss, GaussOrder, Stepper};
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let axes = [
+        "--x",
+        "theta1=-3:3:7",
+        "--y",
+        "theta2=-1:2:5",
+        "--model",
+        "point-mass",
+        "--m1",
+        "1",
+        "--m2",
+        "1",
+        "--l1",
+        "1",
+        "--l2",
+        "1",
+        "--g",
+        "9.81",
+        "--t-end",
+        "2",
+    ];
+    let run = |extra: &[&str], name: &str| {
+        let mut a = axes.to_vec();
+        a.extend_from_slice(extra);
+        map_cmd(d, "final", &a, name);
+        let meta: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(name).with_extension("json")).unwrap(),
+        )
+        .unwrap();
+        (values(&d.join(name)), meta)
+    };
+    let (gl, gmeta) = run(&["--method", "gl4", "--step", "0.013"], "gl.npy");
+    assert_eq!(gmeta["method"], "gauss4");
+    assert_eq!(gmeta["step"], 0.013);
+    assert!(gmeta["rtol"].is_null());
+    let (dp, dmeta) = run(
+        &["--method", "dopri5", "--rtol", "1e-8", "--atol", "1e-10"],
+        "dp.npy",
+    );
+    assert_eq!(dmeta["method"], "dopri5");
+    assert_eq!(dmeta["rtol"], 1e-8);
+    assert_eq!(dmeta["atol"], 1e-10);
+    assert!(dmeta["step"].is_null());
+    let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap();
+    let ax = |from: f64, to: f64, n: usize, i: usize| {
+        if i + 1 == n {
+            to
+        } else {
+            from + (to - from) * (i as f64 / (n - 1) as f64)
+        }
+    };
+    for r in 0..5 {
+        for c in 0..7 {
+            let y0 = p
+                .canonical_from_velocities([ax(-3.0, 3.0, 7, c), ax(-1.0, 2.0, 5, r), 0.0, 0.0])
+                .unwrap();
+            let mut g = Gauss::new(p, 0.0, y0, 2.0, 0.013, GaussOrder::Four).unwrap();
+            while !g.finished() {
+                g.step().unwrap();
+            }
+            let opts = Dopri5Options::with_tol(1e-8, 1e-10).unwrap();
+            let mut s = Dopri5::new(p, 0.0, y0, 2.0, opts).unwrap();
+            while !s.finished() {
+                s.step().unwrap();
+            }
+            let k = 4 * (r * 7 + c);
+            for j in 0..4 {
+                assert_eq!(gl[k + j].to_bits(), g.y()[j].to_bits(), "gauss4 ({r}, {c})");
+                assert_eq!(dp[k + j].to_bits(), s.y()[j].to_bits(), "dopri5 ({r}, {c})");
+            }
+        }
+    }
+    // Shards of a dopri5 flip map merge to the whole one, byte for byte.
+    let flip = [
+        "--x",
+        "theta1=-3:3:11",
+        "--y",
+        "theta2=-3:3:9",
+        "--method",
+        "dopri5",
+    ];
+    map_cmd(d, "flip", &flip, "whole.npy");
+    let mut parts = Vec::new();
+    for k in 1..=3 {
+        let mut a = flip.to_vec();
+        let s = format!("{k}/3");
+        a.extend_from_slice(&["--shard", &s]);
+        let name = format!("p{k}.npy");
+        map_cmd(d, "flip", &a, &name);
+        parts.push(d.join(name));
+    }
+    let merged = d.join("merged.npy");
+    dpend()
+        .arg("merge")
+        .args(&parts)
+        .args(["--output", merged.to_str().unwrap()])
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(d.join("whole.npy")).unwrap(),
+        std::fs::read(&merged).unwrap()
+    );
+    // The work map: three values per cell.
+    map_cmd(d, "work", &flip, "work.npy");
+    let w = values(&d.join("work.npy"));
+    assert_eq!(w.len(), 11 * 9 * 3);
+    assert!(w
+        .chunks(3)
+        .all(|c| c[0] >= 1.0 && c[2] == 2.0 + 6.0 * (c[0] + c[1])));
 }
 
 /// `--png` draws the map (viridis with a colour bar) beside the NPY; the

@@ -94,7 +94,7 @@ impl Method {
     pub fn name(&self) -> &'static str {
         match self {
             Method::Rk4 { .. } => "rk4",
-            Method::Gl4 { .. } => "gl4",
+            Method::Gl4 { .. } => "gauss4",
             Method::Dopri5 { .. } => "dopri5",
         }
     }
