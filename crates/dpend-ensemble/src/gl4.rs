@@ -201,31 +201,21 @@ impl Gl4Chunk {
                     }
                 }
             }
+            // The stopping test of every lane, branch-free (so it vectorises).
             for l in 0..LANES {
-                if !active[l] {
-                    continue;
-                }
-                self.iterations[l] += 1;
-                if !finite[l] {
-                    self.failed[l] = true;
-                    active[l] = false;
-                    continue;
-                }
                 let delta = if diff[l] == 0.0 {
                     0.0
                 } else {
                     diff[l] / z_norm[l]
                 };
                 let at_floor = diff[l] <= ROUND_OFF_FLOOR * y_norm[l].max(z_norm[l]);
-                if delta <= CONVERGED || (delta >= delta_old[l] && at_floor) {
-                    active[l] = false;
-                } else {
-                    delta_old[l] = delta;
-                    if k >= MAX_ITERATIONS {
-                        self.failed[l] = true;
-                        active[l] = false;
-                    }
-                }
+                let done = delta <= CONVERGED || (delta >= delta_old[l] && at_floor);
+                let act = active[l];
+                self.iterations[l] += u64::from(act);
+                let fail = act && (!finite[l] || (!done && k >= MAX_ITERATIONS));
+                self.failed[l] |= fail;
+                delta_old[l] = if act && !done { delta } else { delta_old[l] };
+                active[l] = act && !done && !fail;
             }
         }
         // y_{n+1} = y_n + Σ d_i Z_i with compensated summation.
