@@ -15,13 +15,16 @@ pub const TILE: usize = 256;
 pub enum Quantity {
     /// Time until |θ1| or |θ2| first exceeds π (an arm flips over the top),
     /// capped at the end time. The crossing is placed by linear
-    /// interpolation of the angle within the step where it happens. A
-    /// pendulum stops as soon as it flips.
+    /// interpolation of the angle within the step where it happens (RK4,
+    /// GL4), or by the root of `Dopri5`'s dense output within that step
+    /// (Dopri5). A pendulum stops as soon as it flips.
     FlipTime,
     /// The finite-time Lyapunov exponent over `[0, T]`, 1/s: from a twin
     /// trajectory started `d0` away along (1, 1, 1, 1)/2 in (θ1, θ2, p1, p2)
     /// and renormalised back to `d0` every `renorm_steps` steps (Benettin),
-    /// `Σ ln(d/d0) / T`.
+    /// `Σ ln(d/d0) / T`. The twin takes the base trajectory's steps; with
+    /// Dopri5 it is accepted and rejected with the base, and
+    /// `renorm_steps` counts that pendulum's accepted steps.
     Ftle {
         /// Initial (and renormalised) separation.
         d0: f64,

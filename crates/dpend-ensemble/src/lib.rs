@@ -9,6 +9,11 @@
 //!   loops that LLVM vectorises; each lane is bit for bit the
 //!   single-trajectory result of [`dpend_ode::Rk4`] on
 //!   [`dpend_models::Pendulum`];
+//! - [`gl4`] and [`dp5`]: the same lanes stepped by Gauss–Legendre GL4
+//!   (symplectic, per-lane stopping of the fixed-point iteration) and by
+//!   adaptive Dormand–Prince 5(4) with a step size per lane; each lane bit for
+//!   bit [`dpend_ode::Gauss`] / [`dpend_ode::Dopri5`] for its start (chosen
+//!   with [`engine::Method`]);
 //! - [`engine`]: tiles of [`engine::TILE`] pendulums on the rayon pool, no
 //!   allocation inside the step loop, early exit per lane for flip times
 //!   (a flipped lane is swapped out, so it costs nothing afterwards and a
