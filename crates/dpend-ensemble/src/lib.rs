@@ -9,6 +9,11 @@
 //!   loops that LLVM vectorises; each lane is bit for bit the
 //!   single-trajectory result of [`dpend_ode::Rk4`] on
 //!   [`dpend_models::Pendulum`];
+//! - [`gl4`] and [`dp5`]: the same lanes stepped by Gauss–Legendre GL4
+//!   (symplectic, per-lane stopping of the fixed-point iteration) and by
+//!   adaptive Dormand–Prince 5(4) with a step size per lane; each lane bit for
+//!   bit [`dpend_ode::Gauss`] / [`dpend_ode::Dopri5`] for its start (chosen
+//!   with [`engine::Method`]);
 //! - [`engine`]: tiles of [`engine::TILE`] pendulums on the rayon pool, no
 //!   allocation inside the step loop, early exit per lane for flip times
 //!   (a flipped lane is swapped out, so it costs nothing afterwards and a
@@ -26,16 +31,18 @@
 //! let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81)?;
 //! let starts = [[0.1, 0.0, 0.0, 0.0], [3.0, 3.0, 0.0, 0.0]];
 //! let mut flip = [0.0; 2];
-//! let opts = Options { dt: 0.01, t_end: 10.0 };
+//! let opts = Options::rk4(0.01, 10.0);
 //! run(&Quantity::FlipTime, 2, |i| Member { pendulum: p, y0: starts[i] }, &opts, &mut flip);
 //! assert_eq!(flip[0], 10.0); // too little energy to flip: capped at T
 //! assert!(flip[1] < 10.0);
 //! # Ok::<(), dpend_models::ModelError>(())
 //! ```
 
+pub mod dp5;
 pub mod engine;
+pub mod gl4;
 pub mod lanes;
 pub mod map;
 
-pub use engine::{run, run_tile, Member, Options, Quantity, TILE};
+pub use engine::{run, run_tile, Member, Method, Options, Quantity, TILE};
 pub use map::{shard_rows, with_param, Axis, MapSpec, Param};
