@@ -1,10 +1,11 @@
 //! Tiles of lanes, threads over tiles, and what each lane reports.
 
 use crate::lanes::{self, Coeffs, State, LANES, TRIG_LIMIT, V};
+use dpend_analysis::poincare::{wrap_angle, Coord, PoincareSection};
 use dpend_models::Pendulum;
-use dpend_ode::System;
+use dpend_ode::{Direction, System};
 use rayon::prelude::*;
-use std::f64::consts::PI;
+use std::f64::consts::{PI, TAU};
 
 /// Pendulums per tile: the unit of work of one thread and of the memory a
 /// map needs beyond its output rows (a few hundred bytes per pendulum).
@@ -32,6 +33,33 @@ pub enum Quantity {
     EnergyError,
     /// The canonical state (θ1, θ2, p1, p2) at T: four values per pendulum.
     FinalState,
+    /// The first `crossings` crossings of a Poincaré section: `2 crossings`
+    /// values per pendulum, the projection `(x, y)` of each crossing in time
+    /// order, NaN where the orbit has fewer crossings by T (and in every
+    /// value of a pendulum whose start is not finite: such a start, the mark
+    /// of a seed that cannot have the map's energy, is not integrated).
+    ///
+    /// The section's coordinate must be θ1, θ2, p1 or p2 (an ω section gives
+    /// NaN everywhere; [`crate::MapSpec::validate`] rejects it); an angle
+    /// modulo 2π counts every passage through `value + 2πk`. A crossing is
+    /// found lane-wise as a change of the band index `⌊(q − value)/2π⌋` (or
+    /// of the sign of `q − value`) over a step, then located on the cubic
+    /// Hermite interpolant of the step (the states and right-hand sides at
+    /// both ends, all known to RK4) by safeguarded Newton iterations: an
+    /// error of O(h⁴), the order of RK4 itself. At most one crossing is
+    /// counted per step (a step that turns an angle by more than 2π counts
+    /// one). A pendulum stops as soon as it has its crossings.
+    Poincare {
+        /// Crossings recorded per orbit (>= 1).
+        crossings: usize,
+        /// The section, its direction and the projection (angles in the
+        /// projection wrapped into (−π, π] when `wrap_projection`).
+        section: PoincareSection,
+        /// The energy of the seeds, J: used by [`crate::MapSpec`] to seed
+        /// the orbits on the section (the engine integrates the starts it
+        /// is given).
+        energy: f64,
+    },
 }
 
 impl Quantity {
@@ -39,6 +67,7 @@ impl Quantity {
     pub fn width(&self) -> usize {
         match self {
             Quantity::FinalState => 4,
+            Quantity::Poincare { crossings, .. } => 2 * crossings,
             _ => 1,
         }
     }
@@ -261,6 +290,9 @@ fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) 
     match *q {
         Quantity::FlipTime => flip_tile(members, opts, out),
         Quantity::Ftle { d0, renorm_steps } => ftle_tile(members, opts, d0, renorm_steps, out),
+        Quantity::Poincare {
+            crossings, section, ..
+        } => poincare_tile(members, opts, crossings, &section, out),
         Quantity::EnergyError | Quantity::FinalState => {
             let starts: Vec<_> = members.iter().enumerate().map(|(i, m)| (i, m.y0)).collect();
             let mut tile = Tile::new(members, &starts);
@@ -361,6 +393,233 @@ pub fn crossing(t: f64, hs: f64, old: [f64; 2], new: [f64; 2]) -> f64 {
         }
     }
     best
+}
+
+/// The cubic Hermite interpolant of a step of size `h` from `(ya, fa)` to
+/// `(yb, fb)` (states and their derivatives) at `s` in [0, 1], and its
+/// derivative with respect to `s`, for component `j`.
+#[inline]
+fn hermite_j(
+    ya: &[f64; 4],
+    fa: &[f64; 4],
+    yb: &[f64; 4],
+    fb: &[f64; 4],
+    h: f64,
+    j: usize,
+    s: f64,
+) -> (f64, f64) {
+    let s2 = s * s;
+    let s3 = s2 * s;
+    let (h00, h10, h01, h11) = (
+        2.0 * s3 - 3.0 * s2 + 1.0,
+        s3 - 2.0 * s2 + s,
+        3.0 * s2 - 2.0 * s3,
+        s3 - s2,
+    );
+    let (d00, d10, d01, d11) = (
+        6.0 * s2 - 6.0 * s,
+        3.0 * s2 - 4.0 * s + 1.0,
+        6.0 * s - 6.0 * s2,
+        3.0 * s2 - 2.0 * s,
+    );
+    (
+        h00 * ya[j] + h10 * h * fa[j] + h01 * yb[j] + h11 * h * fb[j],
+        d00 * ya[j] + d10 * h * fa[j] + d01 * yb[j] + d11 * h * fb[j],
+    )
+}
+
+/// Where in the step component `j` of the Hermite interpolant passes
+/// `level`, given that `ya[j] − level` and `yb[j] − level` have opposite signs
+/// (or the latter is zero): Newton from the linear guess, kept inside the
+/// shrinking bracket by bisection. Returns `s` in [0, 1].
+fn locate(
+    ya: &[f64; 4],
+    fa: &[f64; 4],
+    yb: &[f64; 4],
+    fb: &[f64; 4],
+    h: f64,
+    j: usize,
+    level: f64,
+) -> f64 {
+    let (ga, gb) = (ya[j] - level, yb[j] - level);
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    let mut s = if ga != gb {
+        (ga / (ga - gb)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    for _ in 0..60 {
+        let (v, d) = hermite_j(ya, fa, yb, fb, h, j, s);
+        let g = v - level;
+        if g == 0.0 {
+            break;
+        }
+        if (g < 0.0) == (ga < 0.0) {
+            lo = s;
+        } else {
+            hi = s;
+        }
+        let mut next = s - g / d;
+        if !(next > lo && next < hi) {
+            next = 0.5 * (lo + hi);
+        }
+        let done = (next - s).abs() <= 1e-15 || hi - lo <= 1e-15;
+        s = next;
+        if done {
+            break;
+        }
+    }
+    s
+}
+
+/// The value of projected coordinate `c` at canonical state `y`.
+fn coord_value(p: &Pendulum, c: Coord, y: &[f64; 4], wrap: bool) -> f64 {
+    let v = match c {
+        Coord::Theta1 => y[0],
+        Coord::Theta2 => y[1],
+        Coord::P1 => y[2],
+        Coord::P2 => y[3],
+        Coord::Omega1 => p.velocities(y)[0],
+        Coord::Omega2 => p.velocities(y)[1],
+    };
+    if wrap && c.is_angle() {
+        wrap_angle(v)
+    } else {
+        v
+    }
+}
+
+#[inline(always)]
+fn poincare_tile(
+    members: &[Member],
+    opts: &Options,
+    k: usize,
+    sec: &PoincareSection,
+    out: &mut [f64],
+) {
+    out.fill(f64::NAN);
+    let w = 2 * k;
+    let j = match sec.coord {
+        Coord::Theta1 => 0,
+        Coord::Theta2 => 1,
+        Coord::P1 => 2,
+        Coord::P2 => 3,
+        Coord::Omega1 | Coord::Omega2 => return,
+    };
+    if k == 0 || !sec.value.is_finite() {
+        return;
+    }
+    let modulo = sec.modulo_2pi && sec.coord.is_angle();
+    let v = sec.value;
+    // The band of a value of the section's coordinate: a crossing of the
+    // section is a change of band.
+    let band = |q: f64| -> f64 {
+        if modulo {
+            ((q - v) / TAU).floor()
+        } else if q >= v {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    let starts: Vec<_> = members
+        .iter()
+        .enumerate()
+        .filter(|(_, m)| m.y0.iter().all(|x| x.is_finite()))
+        .map(|(i, m)| (i, m.y0))
+        .collect();
+    if starts.is_empty() {
+        return;
+    }
+    let mut tile = Tile::new(members, &starts);
+    let mut y_old = tile.y.clone();
+    let mut k1_old = tile.k1.clone();
+    let mut b_old: Vec<V> = tile
+        .y
+        .iter()
+        .map(|y| std::array::from_fn(|l| band(y[j][l])))
+        .collect();
+    let mut count = vec![0usize; members.len()];
+    let (rising, falling) = match sec.direction {
+        Direction::Rising => (true, false),
+        Direction::Falling => (false, true),
+        Direction::Both => (true, true),
+    };
+    let mut t = 0.0;
+    while t != opts.t_end && tile.n > 0 {
+        let (hs, t_new, _) = next_step(t, opts);
+        let nch = tile.chunks();
+        k1_old[..nch].copy_from_slice(&tile.k1[..nch]);
+        tile.step(members, hs, Some(&mut y_old));
+        let mut ch = 0;
+        while ch < tile.chunks() {
+            // A vectorised test per chunk (live lanes only), then the rare
+            // lanes that changed band one by one.
+            let mut any = false;
+            for l in 0..LANES {
+                let changed = band(tile.y[ch][j][l]) != b_old[ch][l];
+                any |= changed & (ch * LANES + l < tile.n);
+            }
+            if !any {
+                ch += 1;
+                continue;
+            }
+            let mut l = 0;
+            while l < LANES {
+                let slot = ch * LANES + l;
+                if slot >= tile.n {
+                    break;
+                }
+                let yb: [f64; 4] = std::array::from_fn(|c| get(&tile.y, slot, c));
+                let bn = band(yb[j]);
+                let bo = b_old[ch][l];
+                if bn == bo {
+                    l += 1;
+                    continue;
+                }
+                b_old[ch][l] = bn;
+                let m = tile.who[slot];
+                let mut finished = !yb.iter().all(|x| x.is_finite());
+                let up = bn > bo;
+                if !finished && ((up && rising) || (!up && falling)) {
+                    let level = if modulo {
+                        v + TAU * if up { bn } else { bo }
+                    } else {
+                        v
+                    };
+                    let ya: [f64; 4] = std::array::from_fn(|c| get(&y_old, slot, c));
+                    let fa: [f64; 4] = std::array::from_fn(|c| get(&k1_old, slot, c));
+                    let fb: [f64; 4] = std::array::from_fn(|c| get(&tile.k1, slot, c));
+                    let s = locate(&ya, &fa, &yb, &fb, hs, j, level);
+                    let yc: [f64; 4] =
+                        std::array::from_fn(|c| hermite_j(&ya, &fa, &yb, &fb, hs, c, s).0);
+                    let p = &members[m].pendulum;
+                    let o = &mut out[m * w + 2 * count[m]..m * w + 2 * count[m] + 2];
+                    o[0] = coord_value(p, sec.projection[0], &yc, sec.wrap_projection);
+                    o[1] = coord_value(p, sec.projection[1], &yc, sec.wrap_projection);
+                    count[m] += 1;
+                    finished = count[m] == k;
+                }
+                if !finished {
+                    l += 1;
+                    continue;
+                }
+                tile.n -= 1;
+                if slot != tile.n {
+                    let from = tile.n;
+                    tile.move_lane(from, slot, &mut y_old);
+                    for c in 0..4 {
+                        let f = get(&k1_old, from, c);
+                        set(&mut k1_old, slot, c, f);
+                    }
+                    b_old[ch][l] = b_old[from / LANES][from % LANES];
+                }
+                // Re-examine the lane now in this slot.
+            }
+            ch += 1;
+        }
+        t = t_new;
+    }
 }
 
 #[inline(always)]

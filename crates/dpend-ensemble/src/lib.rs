@@ -1,7 +1,8 @@
 //! # dpend-ensemble: many double pendulums at once
 //!
 //! Maps over grids of initial conditions or parameters (flip time, finite-time
-//! Lyapunov exponent, energy error, final state) need millions of
+//! Lyapunov exponent, energy error, final state) and fixed-energy Poincaré
+//! maps (the first K section crossings of every seed) need millions of
 //! independent trajectories. This crate integrates them together:
 //!
 //! - [`lanes`]: [`lanes::LANES`] pendulums in structure-of-arrays form,
@@ -11,11 +12,13 @@
 //!   [`dpend_models::Pendulum`];
 //! - [`engine`]: tiles of [`engine::TILE`] pendulums on the rayon pool, no
 //!   allocation inside the step loop, early exit per lane for flip times
-//!   (a flipped lane is swapped out, so it costs nothing afterwards and a
-//!   tile stops when all its lanes have);
+//!   (a flipped lane, or one with all its Poincaré crossings, is swapped
+//!   out, so it costs nothing afterwards and a tile stops when all its
+//!   lanes have);
 //! - [`map`]: grids over two axes among θ1, θ2, ω1, ω2, m1, m2, l1, l2, g,
 //!   computed row block by row block (so a map can be sharded and its rows
-//!   streamed to a file).
+//!   streamed to a file); for [`Quantity::Poincare`] the grid is one of
+//!   seeds on the section at one energy ([`map::seed_params`]).
 //!
 //! Every pendulum's result depends only on its own start and parameters,
 //! never on the tiling, the shard or the thread count.
@@ -38,4 +41,6 @@ pub mod lanes;
 pub mod map;
 
 pub use engine::{run, run_tile, Member, Options, Quantity, TILE};
-pub use map::{shard_rows, with_param, Axis, MapSpec, Param};
+pub use map::{
+    section_min_energy, seed_params, shard_rows, with_param, Axis, MapSpec, Param, MAX_CROSSINGS,
+};

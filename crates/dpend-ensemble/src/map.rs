@@ -1,9 +1,15 @@
 //! Maps: one value (or the final state) per point of a grid over two axes,
-//! each an initial angle or angular velocity or a model parameter.
+//! each an initial angle or angular velocity or a model parameter; or, for
+//! [`Quantity::Poincare`], a grid of seeds on a Poincaré section at one
+//! energy.
 
 use crate::engine::{self, Member, Options, Quantity};
+use dpend_analysis::poincare::{energy_seed, Coord, PoincareSection};
 use dpend_models::{Link, ModelError, ModelKind, Pendulum};
 use std::ops::Range;
+
+/// The most crossings per orbit of a fixed-energy map.
+pub const MAX_CROSSINGS: usize = 100_000;
 
 /// What an axis varies.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -118,9 +124,39 @@ pub fn with_param(base: &Pendulum, param: Param, v: f64) -> Result<Pendulum, Mod
     }
 }
 
+/// The two seed coordinates of a fixed-energy map on `section`: the other
+/// angle and its angular velocity, as [`energy_seed`] takes them (θ1, ω1 on
+/// a θ2 section; θ2, ω2 on a θ1 section). `None` for a section that is not
+/// on an angle.
+pub fn seed_params(section: &PoincareSection) -> Option<[Param; 2]> {
+    match section.coord {
+        Coord::Theta2 => Some([Param::Theta1, Param::Omega1]),
+        Coord::Theta1 => Some([Param::Theta2, Param::Omega2]),
+        _ => None,
+    }
+}
+
+/// The lowest energy a start on the section `θ_k = value` can have (at rest
+/// with the other link hanging down), J: `−G_other − G_k cos(value)`.
+pub fn section_min_energy(p: &Pendulum, section: &PoincareSection) -> f64 {
+    let [_, _, _, g1, g2] = p.coefficients();
+    let (gk, go) = if section.coord == Coord::Theta1 {
+        (g1, g2)
+    } else {
+        (g2, g1)
+    };
+    -go - gk * section.value.cos()
+}
+
 /// A map: the grid (`x` varies along a row, `y` from row to row), the base
 /// pendulum and start for everything the axes leave alone, what to compute
 /// and the integration settings.
+///
+/// For [`Quantity::Poincare`] the axes are the two seed coordinates on the
+/// section ([`seed_params`], in either order) and every grid point is the
+/// start [`energy_seed`] gives at the quantity's energy (`start` is not
+/// used); a point outside the energetically allowed region gets a start of
+/// NaN, which the engine does not integrate (its values are NaN).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MapSpec {
     /// Column axis.
@@ -158,6 +194,12 @@ impl MapSpec {
     /// # Errors
     /// A model parameter the constructors reject.
     pub fn member(&self, row: usize, col: usize) -> Result<Member, ModelError> {
+        if let Quantity::Poincare {
+            section, energy, ..
+        } = &self.quantity
+        {
+            return self.seed(section, *energy, row, col);
+        }
         let mut p = self.base;
         let mut v = self.start;
         for (ax, i) in [(&self.x, col), (&self.y, row)] {
@@ -174,11 +216,115 @@ impl MapSpec {
         Ok(Member { pendulum: p, y0 })
     }
 
+    /// The fixed-energy seed at (`row`, `col`).
+    fn seed(
+        &self,
+        section: &PoincareSection,
+        energy: f64,
+        row: usize,
+        col: usize,
+    ) -> Result<Member, ModelError> {
+        let mut angle = f64::NAN;
+        let mut omega = f64::NAN;
+        for (ax, i) in [(&self.x, col), (&self.y, row)] {
+            match ax.param {
+                Param::Theta1 | Param::Theta2 => angle = ax.value(i),
+                _ => omega = ax.value(i),
+            }
+        }
+        let y0 = energy_seed(&self.base, section, energy, angle, omega)
+            .map_err(|_| ModelError::InvalidParameter {
+                field: "section",
+                value: section.value,
+                allowed: "a fixed-energy map needs a section on theta1 or theta2, crossed rising \
+                          or falling, with finite energy and seeds",
+            })?
+            .unwrap_or([f64::NAN; 4]);
+        Ok(Member {
+            pendulum: self.base,
+            y0,
+        })
+    }
+
+    /// The checks of a fixed-energy map: the section, the crossings, the
+    /// energy and the axes.
+    fn validate_poincare(
+        &self,
+        crossings: usize,
+        section: &PoincareSection,
+        energy: f64,
+    ) -> Result<(), ModelError> {
+        let bad = |field, value, allowed| {
+            Err(ModelError::InvalidParameter {
+                field,
+                value,
+                allowed,
+            })
+        };
+        if crossings == 0 || crossings > MAX_CROSSINGS {
+            return bad(
+                "crossings",
+                crossings as f64,
+                "must be in 1..=100000 crossings per orbit",
+            );
+        }
+        let Some(params) = seed_params(section) else {
+            return bad(
+                "section",
+                section.value,
+                "a fixed-energy map needs a section on theta1 or theta2",
+            );
+        };
+        if !section.value.is_finite() {
+            return bad("section", section.value, "must be finite");
+        }
+        if section.direction == dpend_ode::Direction::Both {
+            return bad(
+                "direction",
+                f64::NAN,
+                "a fixed-energy map needs the crossings of one direction (rising or falling)",
+            );
+        }
+        if !energy.is_finite() {
+            return bad("energy", energy, "must be finite");
+        }
+        let e_min = section_min_energy(&self.base, section);
+        if energy < e_min {
+            return bad(
+                "energy",
+                energy,
+                "below the lowest energy on the section (at rest, the other link hanging down)",
+            );
+        }
+        let mut axes = [self.x.param, self.y.param];
+        axes.sort_by_key(|p| *p as usize);
+        if axes != params {
+            return bad(
+                "axes",
+                f64::NAN,
+                "the axes of a fixed-energy map are the seed coordinates on the section: theta1 \
+                 and omega1 on a theta2 section, theta2 and omega2 on a theta1 section",
+            );
+        }
+        Ok(())
+    }
+
     /// Check every grid point's model and start (fast: no integration).
     ///
     /// # Errors
-    /// The first point the model rejects.
+    /// The first point the model rejects; for [`Quantity::Poincare`] a
+    /// section not on an angle, both directions, crossings outside
+    /// `1..=`[`MAX_CROSSINGS`], an energy below [`section_min_energy`] or
+    /// axes that are not [`seed_params`].
     pub fn validate(&self) -> Result<(), ModelError> {
+        if let Quantity::Poincare {
+            crossings,
+            section,
+            energy,
+        } = &self.quantity
+        {
+            self.validate_poincare(*crossings, section, *energy)?;
+        }
         let ok = |v: f64| v > 0.0 && v.is_finite();
         if !(ok(self.options.dt) && ok(self.options.t_end)) {
             return Err(ModelError::InvalidParameter {
