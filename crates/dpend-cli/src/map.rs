@@ -1,12 +1,18 @@
 //! `dpend map KIND` and `dpend merge`: maps over a grid of starts or
 //! parameters (dpend-ensemble), written as NPY with a JSON side file,
-//! optionally one shard (a block of rows) of the map at a time.
+//! optionally one shard (a block of rows) of the map at a time; and
+//! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
-use crate::cli::{MethodArg, ModelArgs, SolverArgs, StateArgs};
+use crate::cli::{DirectionArg, MethodArg, ModelArgs, SolverArgs, StateArgs};
 use crate::config::{layered, Sources, UsageError};
 use clap::{Args, ValueEnum};
+use dpend::analysis::poincare::{Coord, PoincareSection};
 use dpend::models::Pendulum;
-use dpend_ensemble::{shard_rows, Axis, MapSpec, Options, Param, Quantity, TILE};
+use dpend::ode::Direction;
+use dpend_ensemble::{
+    section_min_energy, seed_params, shard_rows, Axis, MapSpec, Options, Param, Quantity,
+    MAX_CROSSINGS, TILE,
+};
 use serde_json::{json, Value};
 use std::fs::File;
 use std::io::{BufReader, BufWriter, IsTerminal, Read, Write};
@@ -23,6 +29,8 @@ pub enum MapKind {
     EnergyError,
     /// Canonical state (θ1, θ2, p1, p2) at T: shape (ny, nx, 4).
     Final,
+    /// Fixed-energy Poincaré map: seeds on the section (--x/--y: theta1 and omega1 on θ2 = 0) at --energy, the first --crossings crossings of each, shape (ny, nx, K, 2).
+    Poincare,
 }
 
 impl MapKind {
@@ -32,6 +40,7 @@ impl MapKind {
             MapKind::Ftle => "ftle",
             MapKind::EnergyError => "energy-error",
             MapKind::Final => "final",
+            MapKind::Poincare => "poincare",
         }
     }
 }
@@ -63,6 +72,18 @@ pub struct MapArgs {
     /// RK4 steps between renormalisations of the twin (ftle).
     #[arg(long, default_value_t = 10)]
     pub renorm: usize,
+    /// The energy of every seed, J (poincare; at least the lowest energy on the section, −(G1 + G2) for θ2 = 0).
+    #[arg(long, allow_hyphen_values = true)]
+    pub energy: Option<f64>,
+    /// Crossings recorded per orbit, 1..=100000 (poincare) [default 200].
+    #[arg(long, value_name = "K")]
+    pub crossings: Option<usize>,
+    /// The section, theta1=VALUE or theta2=VALUE (rad, or degrees with --degrees), crossed modulo 2π (poincare) [default theta2=0].
+    #[arg(long, value_name = "COORD=VALUE", allow_hyphen_values = true)]
+    pub section: Option<String>,
+    /// Which crossings count and fix the seeds' missing velocity: rising (for θ2: ω2 > 0) or falling (poincare) [default rising].
+    #[arg(long, value_enum)]
+    pub direction: Option<DirectionArg>,
     /// Start from a named scenario (see `dpend presets`) for everything the axes leave alone.
     #[arg(long)]
     pub preset: Option<String>,
@@ -206,11 +227,145 @@ fn axis_json(a: &Axis) -> Value {
     json!({"name": a.param.name(), "from": a.from, "to": a.to, "n": a.n, "unit": unit})
 }
 
+/// The section coordinate of an axis parameter (θ and ω only).
+fn coord_of(p: Param) -> Coord {
+    match p {
+        Param::Theta1 => Coord::Theta1,
+        Param::Theta2 => Coord::Theta2,
+        Param::Omega1 => Coord::Omega1,
+        _ => Coord::Omega2,
+    }
+}
+
+/// A coordinate's label for a picture, with its unit.
+fn coord_label(c: Coord) -> &'static str {
+    match c {
+        Coord::Theta1 => "θ1 (rad)",
+        Coord::Theta2 => "θ2 (rad)",
+        Coord::Omega1 => "ω1 (rad/s)",
+        Coord::Omega2 => "ω2 (rad/s)",
+        Coord::P1 => "p1 (kg m²/s)",
+        Coord::P2 => "p2 (kg m²/s)",
+    }
+}
+
+/// The options of `dpend map poincare`, checked: the quantity.
+fn poincare_quantity(
+    args: &MapArgs,
+    base: &Pendulum,
+    x: &Axis,
+    y: &Axis,
+) -> Result<Quantity, UsageError> {
+    let mut section = PoincareSection::default();
+    if let Some(spec) = &args.section {
+        let bad = || {
+            UsageError(format!(
+                "`section` = {spec}: expected theta1=VALUE or theta2=VALUE (a fixed-energy map is seeded on an angle section)"
+            ))
+        };
+        let (name, value) = spec.split_once('=').ok_or_else(bad)?;
+        section.coord = match name.trim() {
+            "theta1" => Coord::Theta1,
+            "theta2" => Coord::Theta2,
+            _ => return Err(bad()),
+        };
+        let v: f64 = value.trim().parse().map_err(|_| bad())?;
+        if !v.is_finite() {
+            return Err(bad());
+        }
+        section.value = if args.state.degrees {
+            v.to_radians()
+        } else {
+            v
+        };
+    }
+    section.direction = match args.direction.unwrap_or(DirectionArg::Rising) {
+        DirectionArg::Rising => Direction::Rising,
+        DirectionArg::Falling => Direction::Falling,
+        DirectionArg::Both => {
+            return usage(
+                "`direction` = both: a fixed-energy map needs rising or falling (the direction picks the seeds' missing velocity)",
+            )
+        }
+    };
+    let want = seed_params(&section).unwrap_or([Param::Theta1, Param::Omega1]);
+    let mut got = [x.param, y.param];
+    got.sort_by_key(|p| *p as usize);
+    if got != want {
+        return usage(format!(
+            "`dpend map poincare` on the section {}={}: --x and --y must be {} and {} (the seed's other angle and its angular velocity), not {} and {}",
+            section.coord.name(),
+            section.value,
+            want[0].name(),
+            want[1].name(),
+            x.param.name(),
+            y.param.name()
+        ));
+    }
+    section.projection = [coord_of(x.param), coord_of(y.param)];
+    let Some(energy) = args.energy else {
+        return usage("`dpend map poincare` needs --energy E (J): the energy of every seed");
+    };
+    let e_min = section_min_energy(base, &section);
+    if !energy.is_finite() || energy < e_min {
+        return usage(format!(
+            "`energy` = {energy}: must be a finite number >= {e_min} J, the lowest energy on the section {}={} (at rest, the other link hanging down)",
+            section.coord.name(),
+            section.value
+        ));
+    }
+    let k = args.crossings.unwrap_or(200);
+    if k == 0 || k > MAX_CROSSINGS {
+        return usage(format!("`crossings` = {k}: must be in 1..={MAX_CROSSINGS}"));
+    }
+    let row_bytes = (x.n as f64) * (2 * k) as f64 * 8.0;
+    if row_bytes > (1u64 << 30) as f64 {
+        return usage(format!(
+            "one row of the map (--x count {} × 2 × --crossings {k} values) would take {:.1} GB: lower --crossings or the --x count",
+            x.n,
+            row_bytes / 1e9
+        ));
+    }
+    Ok(Quantity::Poincare {
+        crossings: k,
+        section,
+        energy,
+    })
+}
+
 /// `dpend map`.
 ///
 /// # Errors
 /// A [`UsageError`] for bad flags; I/O errors.
 pub fn map(args: &MapArgs) -> anyhow::Result<()> {
+    let poincare = args.kind == MapKind::Poincare;
+    if !poincare {
+        for (set, flag) in [
+            (args.energy.is_some(), "--energy"),
+            (args.crossings.is_some(), "--crossings"),
+            (args.section.is_some(), "--section"),
+            (args.direction.is_some(), "--direction"),
+        ] {
+            if set {
+                return usage(format!("{flag} applies to `dpend map poincare` only"))
+                    .map_err(Into::into);
+            }
+        }
+    } else {
+        let s = &args.state;
+        if s.theta1.is_some()
+            || s.theta2.is_some()
+            || s.omega1.is_some()
+            || s.omega2.is_some()
+            || s.p1.is_some()
+            || s.p2.is_some()
+        {
+            return usage(
+                "`dpend map poincare` seeds every orbit from --x, --y and --energy: --theta1, --theta2, --omega1, --omega2, --p1, --p2 do not apply",
+            )
+            .map_err(Into::into);
+        }
+    }
     if let Some(m) = args.solver.method {
         if m != MethodArg::Rk4 {
             return Err(UsageError(
@@ -226,7 +381,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     }
     // The axes may set the angles: give the layers placeholders where none came.
     let mut state = args.state.clone();
-    let sets = |p: Param| x.param == p || y.param == p;
+    let sets = |p: Param| poincare || x.param == p || y.param == p;
     if sets(Param::Theta1) && state.theta1.is_none() {
         state.theta1 = Some(0.0);
     }
@@ -243,7 +398,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     let base = lay.pendulum()?;
     let y0 = lay.initial_state(&base)?;
     let start = base.velocity_state(&y0);
-    let t_end = lay.t_end(false, 10.0)?;
+    let t_end = lay.t_end(false, if poincare { 1000.0 } else { 10.0 })?;
     let dt = args.solver.step.unwrap_or(0.01);
     if !(dt > 0.0 && dt.is_finite()) {
         return usage(format!("`step` = {dt}: must be a finite number > 0")).map_err(Into::into);
@@ -262,6 +417,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         },
         MapKind::EnergyError => Quantity::EnergyError,
         MapKind::Final => Quantity::FinalState,
+        MapKind::Poincare => poincare_quantity(args, &base, &x, &y)?,
     };
     let spec = MapSpec {
         x,
@@ -278,12 +434,35 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     };
     let rows = shard_rows(y.n, k, n);
     let width = quantity.width();
+    // The trailing dimensions of one grid point's values.
+    let point_shape: Vec<usize> = match quantity {
+        Quantity::Poincare { crossings, .. } => vec![crossings, 2],
+        _ if width > 1 => vec![width],
+        _ => vec![],
+    };
     let mut shape = vec![rows.len(), x.n];
-    if width > 1 {
-        shape.push(width);
+    shape.extend(&point_shape);
+    let mut full_shape = vec![y.n, x.n];
+    full_shape.extend(&point_shape);
+    if poincare && y.n.saturating_mul(x.n) <= 10_000_000 {
+        // A map of NaN only is a mistake: say so before writing anything.
+        let mut reachable = 0usize;
+        for r in 0..y.n {
+            for c in 0..x.n {
+                let m = spec.member(r, c).map_err(|e| UsageError(e.to_string()))?;
+                reachable += usize::from(m.y0[0].is_finite());
+            }
+        }
+        if reachable == 0 {
+            return usage(format!(
+                "no seed of the grid can have `energy` = {} J on the section: raise --energy or move --x/--y into the allowed region",
+                args.energy.unwrap_or(f64::NAN)
+            ))
+            .map_err(Into::into);
+        }
     }
     if let Some(png) = &args.png {
-        if width > 1 {
+        if width > 1 && !poincare {
             return usage("--png draws one value per cell: not for `dpend map final`")
                 .map_err(Into::into);
         }
@@ -297,6 +476,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     // the band, whatever the map's size.
     let per_band = (4 * TILE * rayon::current_num_threads())
         .div_ceil(x.n)
+        .min((256 << 20) / (8 * spec.row_len()).max(1))
         .max(1);
     let bar = if !args.quiet && std::io::stderr().is_terminal() {
         let b = indicatif::ProgressBar::new(rows.len() as u64);
@@ -329,33 +509,100 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     let meta = json!({
         "format": "dpend-map/1",
         "kind": args.kind.name(),
-        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s" },
+        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s", MapKind::Poincare => "" },
         "shape": shape,
-        "full_shape": if width > 1 { json!([y.n, x.n, width]) } else { json!([y.n, x.n]) },
+        "full_shape": full_shape,
         "rows": [rows.start, rows.end],
         "shard": if args.shard.is_some() { json!([k + 1, n]) } else { Value::Null },
         "x": axis_json(&x),
         "y": axis_json(&y),
-        "layout": "value[row][col]: row = y index, col = x index; x varies fastest",
+        "layout": if poincare { "value[row][col][n][i]: row = y index, col = x index, n = crossing (time order), i = 0 for the x coordinate, 1 for the y coordinate; NaN after the orbit's last crossing before t_end and for seeds that cannot have the energy" } else { "value[row][col]: row = y index, col = x index; x varies fastest" },
         "pendulum": pendulum_json(&base),
         "start": {"theta1": start[0], "theta2": start[1], "omega1": start[2], "omega2": start[3]},
         "method": "rk4", "step": dt, "t_end": t_end,
         "ftle": if args.kind == MapKind::Ftle { json!({"d0": args.d0, "renorm_steps": args.renorm}) } else { Value::Null },
         "flip": "time until |theta1| or |theta2| first exceeds pi (linear interpolation within the step), t_end if never",
     });
+    let mut meta = meta;
+    if let Quantity::Poincare {
+        crossings,
+        section,
+        energy,
+    } = quantity
+    {
+        meta["energy"] = json!(energy);
+        meta["energy_unit"] = json!("J");
+        meta["crossings"] = json!(crossings);
+        meta["section"] = json!({
+            "coord": section.coord.name(), "value": section.value, "modulo_2pi": section.modulo_2pi,
+            "direction": format!("{:?}", section.direction).to_lowercase(),
+        });
+        meta["projection"] = json!({"x": section.projection[0].name(), "y": section.projection[1].name(), "wrapped": section.wrap_projection});
+        meta["unit"] = json!(format!("{}, {}", axis_unit(&x), axis_unit(&y)));
+        meta["start"] = json!(format!(
+            "energy_seed: the seed's {} on the section, its {} from the energy",
+            section.projection.map(|c| c.name()).join(" and "),
+            match section.coord {
+                Coord::Theta1 => "omega1",
+                _ => "omega2",
+            }
+        ));
+        meta["crossing"] = json!("band change of the section angle modulo 2 pi over an RK4 step, located on the step's cubic Hermite interpolant (Newton): O(step^4), as RK4");
+        if let Some(o) = meta.as_object_mut() {
+            o.remove("flip");
+            o.remove("ftle");
+        }
+    }
     std::fs::write(
         side_file(&args.output),
         serde_json::to_string_pretty(&meta)? + "\n",
     )?;
-    if let Some(png) = &args.png {
+    if let (
+        Some(png),
+        Quantity::Poincare {
+            crossings,
+            section,
+            energy,
+        },
+    ) = (&args.png, quantity)
+    {
+        let values = read_values(&args.output)?;
+        let mut points = Vec::new();
+        for (i, orbit) in values.chunks_exact(2 * crossings).enumerate() {
+            let id = rows.start * x.n + i;
+            for p in orbit.chunks_exact(2) {
+                if p[0].is_finite() && p[1].is_finite() {
+                    points.push((id, [p[0], p[1]]));
+                }
+            }
+        }
+        let orbits = values
+            .chunks_exact(2 * crossings)
+            .filter(|o| o[0].is_finite())
+            .count();
+        let fig =
+            dpend_plot::PoincarePlot {
+                points,
+                x_label: coord_label(section.projection[0]).into(),
+                y_label: coord_label(section.projection[1]).into(),
+                title: format!(
+                "dpend map poincare: E = {energy} J, {} = {}, {}; {orbits} orbits × {crossings}",
+                match section.coord { Coord::Theta1 => "θ1", _ => "θ2" },
+                section.value,
+                match (section.coord, section.direction) {
+                    (Coord::Theta1, Direction::Falling) => "ω1 < 0",
+                    (Coord::Theta1, _) => "ω1 > 0",
+                    (_, Direction::Falling) => "ω2 < 0",
+                    _ => "ω2 > 0",
+                },
+            ),
+            };
+        let theme = dpend_plot::Theme::default();
+        let size = dpend_plot::Figure::default_size(&fig);
+        dpend_plot::save(&fig, png, size, &theme).map_err(|e| anyhow::anyhow!("{e}"))?;
+    } else if let Some(png) = &args.png {
         // Read the rows back: computing stayed bounded by the band.
-        let mut r = open_npy(&args.output)?;
-        let mut raw = Vec::new();
-        r.read_to_end(&mut raw)?;
-        let values: Vec<f64> = raw
-            .chunks_exact(8)
-            .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
-            .collect();
+        let values = read_values(&args.output)?;
         let ry = |i: usize| {
             y.from
                 + (y.to - y.from)
@@ -409,6 +656,17 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// The values of an NPY file of ours.
+fn read_values(path: &Path) -> anyhow::Result<Vec<f64>> {
+    let mut r = open_npy(path)?;
+    let mut raw = Vec::new();
+    r.read_to_end(&mut raw)?;
+    Ok(raw
+        .chunks_exact(8)
+        .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
+        .collect())
 }
 
 fn read_meta(part: &Path) -> anyhow::Result<Value> {

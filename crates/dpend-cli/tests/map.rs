@@ -59,6 +59,22 @@ fn shards_merge_to_the_single_run_bit_for_bit() {
             .as_slice(),
         ),
         (
+            "poincare",
+            [
+                "--x",
+                "theta1=-1.5:1.5:7",
+                "--y",
+                "omega1=-6:4:9",
+                "--energy",
+                "-10",
+                "--crossings",
+                "15",
+                "--t-end",
+                "60",
+            ]
+            .as_slice(),
+        ),
+        (
             "ftle",
             [
                 "--x",
@@ -321,4 +337,228 @@ fn map_png_picture() {
         .arg(&bad)
         .assert()
         .code(2);
+}
+
+/// `dpend map poincare`: NPY of shape (ny, nx, K, 2) with NaN for the seeds
+/// that cannot have the energy, the side file, the picture (every crossing
+/// a dot), and NumPy reads the shape.
+#[test]
+fn poincare_map_npy_json_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let npy = dir.path().join("pc.npy");
+    let png = dir.path().join("pc.png");
+    dpend()
+        .args([
+            "map",
+            "poincare",
+            "--x",
+            "theta1=-1.5:1.5:6",
+            "--y",
+            "omega1=-7:4:5",
+        ])
+        .args([
+            "--energy",
+            "-10",
+            "--crossings",
+            "30",
+            "--t-end",
+            "200",
+            "--quiet",
+        ])
+        .arg("--output")
+        .arg(&npy)
+        .arg("--png")
+        .arg(&png)
+        .assert()
+        .success();
+    let b = std::fs::read(&npy).unwrap();
+    let header = String::from_utf8_lossy(&b[10..128]);
+    assert!(header.contains("'shape': (5, 6, 30, 2)"), "{header}");
+    let v = values(&npy);
+    assert_eq!(v.len(), 5 * 6 * 30 * 2);
+    let seeds: Vec<&[f64]> = v.chunks(60).collect();
+    let nan = seeds
+        .iter()
+        .filter(|s| s.iter().all(|x| x.is_nan()))
+        .count();
+    let full = seeds
+        .iter()
+        .filter(|s| s.iter().all(|x| x.is_finite()))
+        .count();
+    assert!(
+        nan >= 1 && full >= 10,
+        "{nan} NaN seeds, {full} with 30 crossings"
+    );
+    // The crossings lie within the allowed region: |θ1| < π/2 + a bit at
+    // E = −10 J (−G1 cos θ1 − G2 <= E).
+    for s in &seeds {
+        for p in s.chunks(2).filter(|p| p[0].is_finite()) {
+            assert!(19.62 * p[0].cos() + 9.81 >= 10.0 - 1e-3, "{p:?}");
+        }
+    }
+    let meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("pc.json")).unwrap())
+            .unwrap();
+    assert_eq!(meta["kind"], "poincare");
+    assert_eq!(meta["energy"], -10.0);
+    assert_eq!(meta["crossings"], 30);
+    assert_eq!(meta["section"]["coord"], "theta2");
+    assert_eq!(meta["section"]["direction"], "rising");
+    assert_eq!(meta["projection"]["x"], "theta1");
+    assert_eq!(meta["full_shape"], serde_json::json!([5, 6, 30, 2]));
+    assert_eq!(meta["t_end"], 200.0);
+    assert_eq!(meta["step"], 0.01);
+    let dec = png::Decoder::new(std::fs::File::open(&png).unwrap());
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (800, 700));
+    let ch = info.color_type.samples();
+    let mut colours = std::collections::HashSet::new();
+    for p in buf[..info.buffer_size()].chunks_exact(ch) {
+        colours.insert([p[0], p[1], p[2]]);
+    }
+    assert!(colours.len() > 20, "{} colours", colours.len());
+    match std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+    {
+        Ok(o) if o.status.success() => {}
+        _ => {
+            eprintln!("SKIPPED the NumPy check: python3 with numpy is not available here (.ci/run installs it)");
+            return;
+        }
+    }
+    let script = format!(
+        "import numpy as np\na = np.load({:?})\nprint(a.shape, a.dtype, int(np.isnan(a).all(axis=(2, 3)).sum()), repr(float(a[2, 3, 0, 1])))",
+        npy.to_str().unwrap()
+    );
+    let o = std::process::Command::new("python3")
+        .args(["-c", &script])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let (head, last) = text.trim().rsplit_once(' ').unwrap();
+    assert_eq!(head, format!("(5, 6, 30, 2) float64 {nan}"));
+    assert_eq!(
+        last.parse::<f64>().unwrap().to_bits(),
+        v[((2 * 6 + 3) * 30) * 2 + 1].to_bits()
+    );
+}
+
+/// Bad `dpend map poincare` flags: usage errors (exit 2) that name the flag
+/// and what is allowed, and no file written.
+#[test]
+fn bad_poincare_map_flags_are_usage_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = dir.path().join("x.npy");
+    let o = o.to_str().unwrap();
+    let base = [
+        "map",
+        "poincare",
+        "--x",
+        "theta1=-1:1:3",
+        "--y",
+        "omega1=-1:1:3",
+    ];
+    for (extra, says) in [
+        (vec!["--energy", "-30"], "must be a finite number >= -29.43"),
+        (
+            vec!["--energy", "-10", "--crossings", "0"],
+            "`crossings` = 0: must be in 1..=100000",
+        ),
+        (
+            vec!["--energy", "-10", "--crossings", "1000000"],
+            "1..=100000",
+        ),
+        (vec![], "needs --energy"),
+        (
+            vec!["--energy", "-10", "--direction", "both"],
+            "rising or falling",
+        ),
+        (
+            vec!["--energy", "-10", "--section", "omega1=0"],
+            "theta1=VALUE or theta2=VALUE",
+        ),
+        (
+            vec!["--energy", "-10", "--section", "theta1=0"],
+            "must be theta2 and omega2",
+        ),
+        (vec!["--energy", "-10", "--theta1", "0.5"], "do not apply"),
+    ] {
+        let out = dpend()
+            .args(base)
+            .args(&extra)
+            .args(["--output", o])
+            .assert()
+            .code(2)
+            .get_output()
+            .stderr
+            .clone();
+        let err = String::from_utf8_lossy(&out);
+        assert!(err.contains(says), "{extra:?}: {err}");
+        assert!(!Path::new(o).exists(), "{extra:?} wrote {o}");
+    }
+    let bad_axes = [
+        "map",
+        "poincare",
+        "--x",
+        "theta2=-1:1:3",
+        "--y",
+        "omega1=-1:1:3",
+        "--energy",
+        "-10",
+        "--output",
+        o,
+    ];
+    let out = dpend()
+        .args(bad_axes)
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    assert!(String::from_utf8_lossy(&out).contains("--x and --y must be theta1 and omega1"));
+    let far = [
+        "map",
+        "poincare",
+        "--x",
+        "theta1=2:3:3",
+        "--y",
+        "omega1=-1:1:3",
+        "--energy",
+        "-15",
+        "--output",
+        o,
+    ];
+    let out = dpend()
+        .args(far)
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    assert!(String::from_utf8_lossy(&out).contains("no seed of the grid can have `energy` = -15 J"));
+    let flip = [
+        "map",
+        "flip",
+        "--x",
+        "theta1=-1:1:3",
+        "--y",
+        "theta2=-1:1:3",
+        "--energy",
+        "-10",
+        "--output",
+        o,
+    ];
+    let out = dpend()
+        .args(flip)
+        .assert()
+        .code(2)
+        .get_output()
+        .stderr
+        .clone();
+    assert!(String::from_utf8_lossy(&out).contains("--energy applies to `dpend map poincare` only"));
+    assert!(!Path::new(o).exists());
 }
