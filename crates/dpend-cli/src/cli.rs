@@ -57,7 +57,7 @@ pub enum Command {
     /// Animate the pendulum (or an ensemble of close starts) to GIF, or MP4/WebM with ffmpeg.
     #[command(allow_negative_numbers = true)]
     Animate(crate::plot::AnimateArgs),
-    /// A map over a grid of starts or parameters (flip time, FTLE, energy error, final state) to NPY + JSON.
+    /// A map over a grid of starts or parameters (flip time, FTLE, energy error, final state), or a fixed-energy Poincaré map (the first K section crossings of seeds on the section), to NPY + JSON.
     #[command(allow_negative_numbers = true)]
     Map(crate::map::MapArgs),
     /// Join `dpend map --shard K/N` parts into the map a single run gives, bit for bit.
