@@ -580,6 +580,13 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             .chunks_exact(2 * crossings)
             .filter(|o| o[0].is_finite())
             .count();
+        if points.is_empty() {
+            return usage(format!(
+                "--png: no orbit crossed the section before `t_end` = {t_end} s, nothing to draw (raise --t-end; {} and its .json are written)",
+                args.output.display()
+            ))
+            .map_err(Into::into);
+        }
         let fig =
             dpend_plot::PoincarePlot {
                 points,
