@@ -23,6 +23,7 @@ use crate::engine::{coefficients, set_coefficients, Member, Quantity};
 use crate::gl4::rhs_guarded;
 use crate::lanes::{Coeffs, State, LANES, V};
 use dpend_models::Pendulum;
+use dpend_ode::arith::madd;
 use dpend_ode::dopri5::tableau::*;
 use dpend_ode::{Dopri5, Dopri5Options, PiController, StepDecision, Stepper, System};
 use std::f64::consts::PI;
@@ -43,11 +44,11 @@ fn axpy_v<const M: usize>(y: &State, h: &V, coef: [f64; M], k: [&State; M]) -> S
             if M > 1 {
                 let mut acc = -0.0;
                 for j in 0..M - 1 {
-                    acc += coef[j] * k[j][n][l];
+                    acc = madd(coef[j], k[j][n][l], acc);
                 }
-                out[n][l] += h[l] * acc;
+                out[n][l] = madd(h[l], acc, out[n][l]);
             }
-            out[n][l] += h_last * k[M - 1][n][l];
+            out[n][l] = madd(h_last, k[M - 1][n][l], out[n][l]);
         }
     }
     out
@@ -63,7 +64,7 @@ where
     let mut y2 = *y;
     for n in 0..4 {
         for l in 0..LANES {
-            y2[n][l] += hs[l] * (A21 * k1[n][l]);
+            y2[n][l] = madd(hs[l], A21 * k1[n][l], y2[n][l]);
         }
     }
     let k2 = rhs_guarded(c, &y2, scalar);
@@ -243,7 +244,7 @@ impl Chunk {
         for n in 0..4 {
             for l in 0..LANES {
                 let inv = 1.0 / (s.atol + s.rtol * y[n][l].abs().max(y_new[n][l].abs()));
-                let e = err_old[n][l] * inv + ((hs[l] * E7) * inv) * k7[n][l];
+                let e = madd((hs[l] * E7) * inv, k7[n][l], err_old[n][l] * inv);
                 sq[n][l] = e * e;
             }
         }
@@ -393,6 +394,10 @@ fn finish(ch: &Chunk, l: usize, s: &Setup, out: &mut [f64], flip: Option<f64>) {
             out[i] = (h - h0).abs() / m.pendulum.energy_scale(h0);
         }
         Quantity::FinalState => out[4 * i..4 * i + 4].copy_from_slice(&y),
+        // Not reached: `engine::tile_body` keeps this kind on the RK4 lanes.
+        Quantity::Poincare { crossings, .. } => {
+            out[2 * crossings * i..2 * crossings * (i + 1)].fill(f64::NAN)
+        }
         Quantity::Work => {
             let attempts = ch.accepted[l] + ch.rejected[l];
             out[3 * i] = ch.accepted[l] as f64;

@@ -12,6 +12,7 @@
 
 use crate::setup::{attempt_size, check_attempt};
 use crate::{
+    arith::madd,
     controller::{PiController, StepDecision},
     error::OdeError,
     stats::Stats,
@@ -240,7 +241,7 @@ fn error_norm_sq_fsal<const N: usize>(
     let mut sq = [0.0; N];
     for i in 0..N {
         let inv = 1.0 / tol.scale(i, y0[i].abs().max(y1[i].abs()));
-        let e = err_old[i] * inv + (c * inv) * k[i];
+        let e = madd(c * inv, k[i], err_old[i] * inv);
         sq[i] = e * e;
     }
     pairwise_sum(&sq) * (1.0 / N as f64)
@@ -309,7 +310,7 @@ impl<S: System<N>, const N: usize> Stepper<N> for Dopri5<S, N> {
             // A21 k1 is formed first: one multiply and one add after hs.
             let mut y2 = *y;
             for i in 0..N {
-                y2[i] += hs * (A21 * k1[i]);
+                y2[i] = madd(hs, A21 * k1[i], y2[i]);
             }
             let k2 = sys.rhs(t + C2 * hs, &y2);
             let k3 = sys.rhs(t + C3 * hs, &axpy_n(y, hs, [A31, A32], [k1, &k2]));
