@@ -86,15 +86,16 @@ fn kernel_cos(x: f64, y: f64) -> f64 {
 #[inline(always)]
 pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     // n = round(x 2/π); its low bits are those of tn's mantissa.
-    let tn = x * INVPIO2 + TOINT;
+    let tn = madd(x, INVPIO2, TOINT);
     let fn_ = tn - TOINT;
     let q = tn.to_bits();
     // y0 + y1 = x − n π/2 to about 2^-100 absolute (fdlibm's three-part
-    // Cody–Waite reduction). fn_ · PIO2_1 and fn_ · PIO2_2 are exact, and
+    // Cody–Waite reduction). fn_ · PIO2_1 and fn_ · PIO2_2 are exact (so
+    // r0 is the same fused or not), and
     // the two small parts are summed first so that the main part y0, on
     // which the polynomials wait, is ready after one subtraction; the
     // rounding errors of both sums go into the tail y1.
-    let r0 = x - fn_ * PIO2_1;
+    let r0 = madd(-fn_, PIO2_1, x);
     let w0 = fn_ * PIO2_2;
     let w1 = fn_ * PIO2_2T;
     let ww = w0 + w1;
