@@ -10,7 +10,7 @@ use std::f64::consts::{PI, TAU};
 
 /// Pendulums per tile: the unit of work of one thread and of the memory a
 /// map needs beyond its output rows (a few hundred bytes per pendulum).
-pub const TILE: usize = 256;
+pub const TILE: usize = 128;
 
 /// What every pendulum of an ensemble reports.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -238,6 +238,12 @@ fn rk4_scalar(p: &Pendulum, y: &[f64; 4], k1: &[f64; 4], hs: f64) -> [f64; 4] {
 struct Tile {
     y: Vec<State>,
     k1: Vec<State>,
+    /// The inner stages of the step in progress (stage-major stepping).
+    k2: Vec<State>,
+    k3: Vec<State>,
+    k4: Vec<State>,
+    /// Chunks whose angles the lane `sin_cos` covers in this step.
+    fast: Vec<bool>,
     c: Vec<Coeffs>,
     /// Member index of every lane slot.
     who: Vec<usize>,
@@ -264,6 +270,10 @@ impl Tile {
         let mut t = Tile {
             y: vec![zero; nch],
             k1: vec![zero; nch],
+            k2: vec![zero; nch],
+            k3: vec![zero; nch],
+            k4: vec![zero; nch],
+            fast: vec![true; nch],
             c: vec![
                 Coeffs {
                     j1: [0.0; LANES],
@@ -304,13 +314,38 @@ impl Tile {
     /// states before the step when given.
     #[inline(always)]
     fn step(&mut self, members: &[Member], hs: f64, mut y_old: Option<&mut Vec<State>>) {
-        for ch in 0..self.chunks() {
+        // Stage-major: each pass computes one stage of every chunk. The
+        // chunks are independent, so consecutive iterations of a pass
+        // overlap in the out-of-order core (one chunk's whole step is a
+        // dependency chain of four right-hand sides, longer than the core's
+        // window); each lane still performs `rk4_step`'s operations.
+        let nch = self.chunks();
+        let half = hs * 0.5;
+        for ch in 0..nch {
             let y = self.y[ch];
             if let Some(o) = y_old.as_deref_mut() {
                 o[ch] = y;
             }
-            if lanes::max_abs_angle(&y) <= 0.5 * TRIG_LIMIT {
-                let yn = lanes::rk4_step(&self.c[ch], &y, &self.k1[ch], hs);
+            self.fast[ch] = lanes::max_abs_angle(&y) <= 0.5 * TRIG_LIMIT;
+            if self.fast[ch] {
+                self.k2[ch] = lanes::stage(&self.c[ch], &y, half, &self.k1[ch]);
+            }
+        }
+        for ch in 0..nch {
+            if self.fast[ch] {
+                self.k3[ch] = lanes::stage(&self.c[ch], &self.y[ch], half, &self.k2[ch]);
+            }
+        }
+        for ch in 0..nch {
+            if self.fast[ch] {
+                self.k4[ch] = lanes::stage(&self.c[ch], &self.y[ch], hs, &self.k3[ch]);
+            }
+        }
+        for ch in 0..nch {
+            let y = self.y[ch];
+            if self.fast[ch] {
+                let (k1, k2, k3, k4) = (&self.k1[ch], &self.k2[ch], &self.k3[ch], &self.k4[ch]);
+                let yn = lanes::rk4_combine(&y, k1, k2, k3, k4, hs);
                 self.k1[ch] = lanes::rhs(&self.c[ch], &yn);
                 self.y[ch] = yn;
             } else {

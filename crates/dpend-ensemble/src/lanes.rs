@@ -108,9 +108,21 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
 #[inline(always)]
 pub fn rk4_step(c: &Coeffs, y: &State, k1: &State, hs: f64) -> State {
     let half = hs * 0.5;
-    let k2 = rhs(c, &axpy(y, half, k1));
-    let k3 = rhs(c, &axpy(y, half, &k2));
-    let k4 = rhs(c, &axpy(y, hs, &k3));
+    let k2 = stage(c, y, half, k1);
+    let k3 = stage(c, y, half, &k2);
+    let k4 = stage(c, y, hs, &k3);
+    rk4_combine(y, k1, &k2, &k3, &k4, hs)
+}
+
+/// The stage `rhs(y + a k)` of an RK4 step (`a` = `hs / 2` or `hs`).
+#[inline(always)]
+pub fn stage(c: &Coeffs, y: &State, a: f64, k: &State) -> State {
+    rhs(c, &axpy(y, a, k))
+}
+
+/// The new state of an RK4 step of size `hs` from its four stages.
+#[inline(always)]
+pub fn rk4_combine(y: &State, k1: &State, k2: &State, k3: &State, k4: &State, hs: f64) -> State {
     let last = hs * (1.0 / 6.0);
     let mut out = *y;
     for j in 0..4 {
