@@ -326,7 +326,7 @@ impl Tile {
             if let Some(o) = y_old.as_deref_mut() {
                 o[ch] = y;
             }
-            self.fast[ch] = lanes::max_abs_angle(&y) <= 0.5 * TRIG_LIMIT;
+            self.fast[ch] = lanes::angles_within(&y, 0.5 * TRIG_LIMIT);
             if self.fast[ch] {
                 self.k2[ch] = lanes::stage(&self.c[ch], &y, half, &self.k1[ch]);
             }

@@ -138,6 +138,18 @@ pub fn rk4_combine(y: &State, k1: &State, k2: &State, k3: &State, k4: &State, hs
     out
 }
 
+/// True when no lane has |θ1| or |θ2| above `limit` (NaN counts as within:
+/// it stays NaN on either path). Lane-wise compares and one mask test,
+/// cheaper than [`max_abs_angle`]'s reduction.
+#[inline(always)]
+pub fn angles_within(y: &State, limit: f64) -> bool {
+    let mut out = [false; LANES];
+    for i in 0..LANES {
+        out[i] = (y[0][i].abs() > limit) | (y[1][i].abs() > limit);
+    }
+    !out.iter().fold(false, |a, &b| a | b)
+}
+
 /// The largest |θ1|, |θ2| over the lanes (a vectorised reduction).
 #[inline(always)]
 pub fn max_abs_angle(y: &State) -> f64 {
