@@ -300,9 +300,19 @@ impl Tile {
             }
         }
         for ch in 0..nch {
-            t.k1[ch] = lanes::rhs(&t.c[ch], &t.y[ch]);
+            t.k1[ch] = t.rhs_guarded(members, ch, &t.y[ch]);
         }
         t
+    }
+
+    /// `lanes::rhs` of chunk `ch` at `y`, with `Pendulum::rhs` for any lane
+    /// beyond the lane `sin_cos`'s range (a start that has spun 10^5 turns).
+    #[inline(always)]
+    fn rhs_guarded(&self, members: &[Member], ch: usize, y: &State) -> State {
+        let who = &self.who[ch * LANES..(ch + 1) * LANES];
+        crate::gl4::rhs_guarded(&self.c[ch], y, &|l, yl: &[f64; 4]| {
+            members[who[l]].pendulum.rhs(0.0, yl)
+        })
     }
 
     #[inline(always)]
@@ -847,7 +857,7 @@ fn ftle_tile(members: &[Member], opts: &Rk4Options, d0: f64, every: usize, out: 
                     }
                 }
                 tile.y[nch + ch] = nb;
-                tile.k1[nch + ch] = lanes::rhs(&tile.c[nch + ch], &nb);
+                tile.k1[nch + ch] = tile.rhs_guarded(members, nch + ch, &nb);
             }
         }
         t = t_new;
