@@ -57,7 +57,9 @@ fn kernel_sin(x: f64, y: f64) -> f64 {
     let z2 = z * z;
     let r = madd(z2, madd(z2, S6, madd(z, S5, S4)), madd(z, S3, S2));
     // fdlibm: x − ((z (y/2 − v r) − y) − v S1); the part without r first.
-    let a = madd(-v, S1, madd(z, 0.5 * y, -y));
+    // z (y/2) = (z/2) y exactly: the product with z/2, which the cos kernel
+    // forms too (one multiply for both).
+    let a = madd(-v, S1, madd(0.5 * z, y, -y));
     x - madd(-(v * z), r, a)
 }
 
