@@ -51,7 +51,7 @@ PE=${CARGO_TARGET_DIR:-$ROOT/target}/release/examples/problem_e
 
 for r in $(seq 1 "$ROUNDS"); do
     log "round $r/$ROUNDS: dpend lanes"
-    "$PE" lanes 1 2 | tail -1 | sed 's/^{/{"src": "dpend", /' >>"$RAW"
+    "$PE" lanes 1 3 | tail -n 2 | sed 's/^{/{"src": "dpend", /' >>"$RAW"
     log "round $r/$ROUNDS: C libmvec"
     REPEATS_E=2 "$P/build/rk4_mvec" blocked 1 "$P/build/e_mvec.bin" | sed 's/^{/{"src": "c", /' >>"$RAW"
     log "round $r/$ROUNDS: dpend scalar"

@@ -25,6 +25,7 @@ use crate::lanes::{Coeffs, State, LANES, V};
 use dpend_models::Pendulum;
 use dpend_ode::arith::madd;
 use dpend_ode::dopri5::tableau::*;
+use dpend_ode::setup::{attempt_size, check_attempt};
 use dpend_ode::{Dopri5, Dopri5Options, PiController, StepDecision, Stepper, System};
 use std::f64::consts::PI;
 
@@ -209,20 +210,11 @@ impl Chunk {
             if !self.live[l] {
                 continue;
             }
-            // setup::attempt_size and setup::check_attempt of dpend-ode.
-            let remaining = t_end - self.t[l];
-            let h = self.h[l].min(h_max);
-            let (h, end) = if h * 1.01 >= remaining {
-                (remaining, true)
-            } else {
-                (h, false)
-            };
+            // Dopri5's own clipping and checks of an attempt.
             let t = self.t[l];
-            if self.accepted[l] + self.rejected[l] >= MAX_STEPS
-                || h <= 10.0 * f64::EPSILON * t.abs()
-                || h <= 0.0
-                || !h.is_finite()
-            {
+            let (h, end) = attempt_size(t, t_end, 1.0, self.h[l], h_max, false);
+            let attempts = self.accepted[l] + self.rejected[l];
+            if check_attempt(t, h, attempts, MAX_STEPS, false).is_err() {
                 failed[l] = true;
                 self.live[l] = false;
                 continue;

@@ -57,7 +57,7 @@ pub mod event;
 pub mod gauss;
 pub mod jacobian;
 pub mod rk4;
-mod setup;
+pub mod setup;
 pub mod stats;
 pub mod stepper;
 pub mod system;

@@ -1,5 +1,8 @@
 //! The set-up that the adaptive Runge–Kutta methods share: option checks,
-//! the first evaluation, and Hairer's initial step size.
+//! the first evaluation, and Hairer's initial step size; and the clipping
+//! and checks of every attempt ([`attempt_size`], [`check_attempt`]), public
+//! so that re-implementations of a stepper (the ensemble lanes of
+//! `dpend-ensemble`) take the same decisions bit for bit.
 
 use crate::{
     dopri5::{Dopri5Options, StepControl},
@@ -158,14 +161,7 @@ impl<S: System<N>, const N: usize> Guess<'_, S, N> {
 /// it (nearly) reaches `t_end`, shortened to land there; with `true` for that
 /// last step. Fixed steps land on `t_end` only when within 1e-12 of it.
 #[inline(always)]
-pub(crate) fn attempt_size(
-    t: f64,
-    t_end: f64,
-    dir: f64,
-    h: f64,
-    h_max: f64,
-    fixed: bool,
-) -> (f64, bool) {
+pub fn attempt_size(t: f64, t_end: f64, dir: f64, h: f64, h_max: f64, fixed: bool) -> (f64, bool) {
     let remaining = (t_end - t) * dir;
     let h = h.min(h_max);
     let reach = if fixed { 1.0 + 1e-12 } else { 1.01 };
@@ -180,7 +176,7 @@ pub(crate) fn attempt_size(
 /// a step too small for floating point at `t` (reported as non-finite when
 /// the attempts shrank because the state became NaN or infinite).
 #[inline(always)]
-pub(crate) fn check_attempt(
+pub fn check_attempt(
     t: f64,
     h: f64,
     attempts: u64,
