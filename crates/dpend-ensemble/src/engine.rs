@@ -663,14 +663,7 @@ fn locate(
 
 /// The value of projected coordinate `c` at canonical state `y`.
 fn coord_value(p: &Pendulum, c: Coord, y: &[f64; 4], wrap: bool) -> f64 {
-    let v = match c {
-        Coord::Theta1 => y[0],
-        Coord::Theta2 => y[1],
-        Coord::P1 => y[2],
-        Coord::P2 => y[3],
-        Coord::Omega1 => p.velocities(y)[0],
-        Coord::Omega2 => p.velocities(y)[1],
-    };
+    let v = c.of(p, y);
     if wrap && c.is_angle() {
         wrap_angle(v)
     } else {
