@@ -5,6 +5,7 @@
 
 use crate::cli::{DirectionArg, MethodArg, ModelArgs, SolverArgs, StateArgs};
 use crate::config::{layered, Sources, UsageError};
+use crate::output::Staged;
 use clap::{Args, ValueEnum};
 use dpend::analysis::poincare::{Coord, PoincareSection};
 use dpend::models::Pendulum;
@@ -517,9 +518,11 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         }
         dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(e.to_string()))?;
     }
-    let file = File::create(&args.output)
-        .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.output.display()))?;
-    let mut out = BufWriter::new(file);
+    // The NPY and its side file are staged beside their paths and renamed
+    // into place together at the end: an interrupted or failed run leaves
+    // no half-written map (and an older map of the same name intact).
+    let npy = Staged::new(&args.output)?;
+    let mut out = BufWriter::new(npy.file());
     out.write_all(&npy_header(&shape))?;
     // Bands of rows, a few tiles per thread each: memory stays bounded by
     // the band, whatever the map's size.
@@ -610,10 +613,12 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             o.remove("ftle");
         }
     }
-    std::fs::write(
-        side_file(&args.output),
-        serde_json::to_string_pretty(&meta)? + "\n",
-    )?;
+    drop(out);
+    let side = Staged::new(&side_file(&args.output))?;
+    side.file()
+        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    npy.commit()?;
+    side.commit()?;
     if let (
         Some(png),
         Quantity::Poincare {
@@ -828,10 +833,8 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         return usage(format!("rows {next}..{} are missing", full[0])).map_err(Into::into);
     }
     let row_bytes = 8 * full[1..].iter().product::<usize>();
-    let mut out = BufWriter::new(
-        File::create(&args.output)
-            .map_err(|e| anyhow::anyhow!("cannot create {}: {e}", args.output.display()))?,
-    );
+    let npy = Staged::new(&args.output)?;
+    let mut out = BufWriter::new(npy.file());
     out.write_all(&npy_header(&full))?;
     for ((a, b), p) in &ranges {
         let mut r = open_npy(p)?;
@@ -849,9 +852,11 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         o.insert("shard".into(), Value::Null);
         o.insert("merged_from".into(), json!(args.parts.len()));
     }
-    std::fs::write(
-        side_file(&args.output),
-        serde_json::to_string_pretty(&meta)? + "\n",
-    )?;
+    drop(out);
+    let side = Staged::new(&side_file(&args.output))?;
+    side.file()
+        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    npy.commit()?;
+    side.commit()?;
     Ok(())
 }

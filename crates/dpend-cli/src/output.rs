@@ -148,7 +148,6 @@ pub fn with_exporter<T>(
     f: impl FnOnce(&mut dyn Exporter) -> anyhow::Result<T>,
 ) -> anyhow::Result<T> {
     use crate::cli::Format;
-    use anyhow::Context;
     use std::io::BufWriter;
     match path {
         None => {
@@ -160,21 +159,62 @@ pub fn with_exporter<T>(
             }
         }
         Some(path) => {
-            let dir = match path.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-                _ => std::path::PathBuf::from("."),
-            };
-            let tmp = tempfile::NamedTempFile::new_in(&dir)
-                .with_context(|| format!("cannot create a file in {}", dir.display()))?;
-            let w = BufWriter::with_capacity(1 << 16, tmp.as_file());
+            let staged = Staged::new(path)?;
+            let w = BufWriter::with_capacity(1 << 16, staged.file());
             let res = match format {
                 Format::Csv => f(&mut Csv::new(w)),
                 Format::Json => f(&mut Json::new(w)),
             }?;
-            tmp.as_file().sync_all().ok();
-            tmp.persist(path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+            staged.commit()?;
             Ok(res)
         }
+    }
+}
+
+/// A file written whole or not at all: the bytes go to a temporary file
+/// beside `path`, which [`Staged::commit`] renames into place (dropping a
+/// `Staged` without committing removes the temporary file and leaves `path`
+/// as it was, even when `path` is also being read, as `dpend merge` may).
+pub struct Staged {
+    path: std::path::PathBuf,
+    tmp: tempfile::NamedTempFile,
+}
+
+impl Staged {
+    /// Start writing `path`.
+    ///
+    /// # Errors
+    /// An I/O error naming the folder when no file can be created there.
+    pub fn new(path: &std::path::Path) -> anyhow::Result<Self> {
+        use anyhow::Context;
+        let dir = match path.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+            _ => std::path::PathBuf::from("."),
+        };
+        let tmp = tempfile::NamedTempFile::new_in(&dir)
+            .with_context(|| format!("cannot create a file in {}", dir.display()))?;
+        Ok(Staged {
+            path: path.to_path_buf(),
+            tmp,
+        })
+    }
+
+    /// The temporary file, to write to.
+    pub fn file(&self) -> &std::fs::File {
+        self.tmp.as_file()
+    }
+
+    /// Rename the finished file into place.
+    ///
+    /// # Errors
+    /// An I/O error naming the file.
+    pub fn commit(self) -> anyhow::Result<()> {
+        use anyhow::Context;
+        self.tmp.as_file().sync_all().ok();
+        let path = self.path;
+        self.tmp
+            .persist(&path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
     }
 }

@@ -115,13 +115,28 @@ fn shards_merge_to_the_single_run_bit_for_bit() {
         let meta: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(d.join("merged.json")).unwrap()).unwrap();
         assert_eq!(meta["kind"], kind);
-        // A missing part is an error, not a smaller map.
+        // A missing part is an error, not a smaller map, and writes nothing.
         dpend()
             .arg("merge")
             .args(&parts[1..])
             .args(["--output", d.join("bad.npy").to_str().unwrap()])
             .assert()
             .code(2);
+        assert!(!d.join("bad.npy").exists() && !d.join("bad.json").exists());
+        // Merging into one of the parts reads that part whole before the
+        // merged map replaces it (the output is staged and renamed).
+        let into = parts[0].clone();
+        dpend()
+            .arg("merge")
+            .args(&parts)
+            .args(["--output", into.to_str().unwrap()])
+            .assert()
+            .success();
+        assert_eq!(
+            std::fs::read(d.join("whole.npy")).unwrap(),
+            std::fs::read(&into).unwrap(),
+            "{kind} merged into a part"
+        );
     }
 }
 
