@@ -26,7 +26,7 @@ use dpend_models::Pendulum;
 use dpend_ode::arith::madd;
 use dpend_ode::dopri5::tableau::*;
 use dpend_ode::setup::{attempt_size, check_attempt};
-use dpend_ode::{Dopri5, Dopri5Options, PiController, StepDecision, Stepper, System};
+use dpend_ode::{Dopri5, Dopri5Options, PiController, PiLanes, Stepper, System};
 use std::f64::consts::PI;
 
 /// Chunks of lanes that one tile keeps in flight.
@@ -95,7 +95,8 @@ struct Chunk {
     h: V,
     y: State,
     f: State,
-    ctrl: [PiController; LANES],
+    /// The lanes' PI controllers (DOPRI5's constants).
+    ctrl: PiLanes<LANES>,
     live: [bool; LANES],
     who: [usize; LANES],
     accepted: [u64; LANES],
@@ -148,7 +149,7 @@ impl Chunk {
             h: z,
             y: s,
             f: s,
-            ctrl: [PiController::new(ERROR_ORDER + 1); LANES],
+            ctrl: PiLanes::new(PiController::new(ERROR_ORDER + 1)),
             live: [false; LANES],
             who: [0; LANES],
             accepted: [0; LANES],
@@ -176,7 +177,7 @@ impl Chunk {
         }
         self.t[l] = 0.0;
         self.h[l] = d.next_step_size();
-        self.ctrl[l] = PiController::new(ERROR_ORDER + 1);
+        self.ctrl.set_lane(l, &PiController::new(ERROR_ORDER + 1));
         self.live[l] = true;
         self.who[l] = m;
         self.accepted[l] = 0;
@@ -253,25 +254,23 @@ impl Chunk {
         } else {
             None
         };
-        let mut accepted = [false; LANES];
         let t_old = self.t;
         for l in 0..LANES {
-            if !self.live[l] {
-                continue;
-            }
-            let e2 = if finite[l] { err2[l] } else { f64::NAN };
-            match self.ctrl[l].decide_squared(e2, hs[l]) {
-                StepDecision::Accept { next_h } => {
-                    accepted[l] = true;
-                    self.t[l] = if last[l] { t_end } else { self.t[l] + hs[l] };
-                    self.h[l] = next_h;
-                    self.accepted[l] += 1;
-                }
-                StepDecision::Reject { retry_h } => {
-                    self.h[l] = retry_h;
-                    self.rejected[l] += 1;
-                }
-            }
+            err2[l] = if finite[l] { err2[l] } else { f64::NAN };
+        }
+        // Every live lane's PiController::decide_squared, vectorised.
+        let live = self.live;
+        let (acc, h_new) = self.ctrl.decide_squared(&err2, &hs, &live);
+        let mut accepted = [false; LANES];
+        for l in 0..LANES {
+            let a = live[l] && acc[l];
+            let r = live[l] && !acc[l];
+            accepted[l] = a;
+            let t_next = if last[l] { t_end } else { self.t[l] + hs[l] };
+            self.t[l] = if a { t_next } else { self.t[l] };
+            self.h[l] = if live[l] { h_new[l] } else { self.h[l] };
+            self.accepted[l] += u64::from(a);
+            self.rejected[l] += u64::from(r);
         }
         for n in 0..4 {
             for l in 0..LANES {

@@ -190,6 +190,151 @@ impl PiController {
     }
 }
 
+/// [`PiController`] for `L` independent step-size sequences at once
+/// (structure of arrays, for vectorised ensembles): the constants of one
+/// controller shared by every lane, the PI memory and the no-growth flag
+/// per lane.
+///
+/// [`PiLanes::decide_squared`] performs, in every lane, exactly the
+/// floating-point operations of [`PiController::decide_squared`], written
+/// as branch-free loops over `[f64; L]` (the exponent extraction and the
+/// integer-to-float conversion by bit operations, so that they vectorise
+/// without AVX-512), so lane `l` decides bit for bit what a
+/// `PiController` fed the same attempts decides. Lanes that would take
+/// one of the scalar controller's rare paths (a non-finite or subnormal or
+/// zero error, or an exponent beyond the polynomial's range) are handed
+/// to the scalar controller itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PiLanes<const L: usize> {
+    /// The constants (its own memory and flag are not used).
+    base: PiController,
+    /// Per lane, `PiController::bias_accept`.
+    bias_accept: [f64; L],
+    /// Per lane, `PiController::last_rejected`.
+    last_rejected: [bool; L],
+}
+
+impl<const L: usize> PiLanes<L> {
+    /// `L` lanes, each a fresh copy of `ctrl` (its history included).
+    pub fn new(ctrl: PiController) -> Self {
+        Self {
+            base: ctrl,
+            bias_accept: [ctrl.bias_accept; L],
+            last_rejected: [ctrl.last_rejected; L],
+        }
+    }
+
+    /// Lane `l` as a scalar controller (same constants and history).
+    pub fn lane(&self, l: usize) -> PiController {
+        PiController {
+            bias_accept: self.bias_accept[l],
+            last_rejected: self.last_rejected[l],
+            ..self.base
+        }
+    }
+
+    /// Replace lane `l`'s history with that of `ctrl` (whose constants must
+    /// be this set's; only the history is read).
+    pub fn set_lane(&mut self, l: usize, ctrl: &PiController) {
+        self.bias_accept[l] = ctrl.bias_accept;
+        self.last_rejected[l] = ctrl.last_rejected;
+    }
+
+    /// Forget lane `l`'s history, as [`PiController::reset`].
+    pub fn reset_lane(&mut self, l: usize) {
+        let mut c = self.lane(l);
+        c.reset();
+        self.set_lane(l, &c);
+    }
+
+    /// [`PiController::decide_squared`] in every lane where `live` is set
+    /// (the others keep their history; their outputs are meaningless):
+    /// `(accepted, h)` per lane, `h` the `next_h` of an acceptance or the
+    /// `retry_h` of a rejection. Bit for bit the scalar controller's.
+    #[inline(always)]
+    pub fn decide_squared(
+        &mut self,
+        err2: &[f64; L],
+        h: &[f64; L],
+        live: &[bool; L],
+    ) -> ([bool; L], [f64; L]) {
+        let b = &self.base;
+        let c = -0.5 * b.expo1;
+        let (fac_min, fac_max) = (b.fac_min, b.fac_max);
+        let mut accepted = [false; L];
+        let mut h_new = [0.0; L];
+        let mut rare = [false; L];
+        for i in 0..L {
+            let e2 = err2[i];
+            // The rare paths (non-finite, below MIN_POSITIVE) go scalar; here
+            // they get a harmless stand-in.
+            let normal = (f64::MIN_POSITIVE..=f64::MAX).contains(&e2);
+            let x = if normal { e2 } else { 1.0 };
+            let (e, t, q) = log2_parts_lane(x);
+            let l = c * e + (c * t) * q;
+            let lg_floor = (e + t * q).max(LOG2_1E_8);
+            let acc = x <= 1.0;
+            let arg = l + if acc {
+                self.bias_accept[i]
+            } else {
+                b.log2_safety
+            };
+            rare[i] = live[i] && !(normal && (-1000.0..=1000.0).contains(&arg));
+            let ratio = exp2_poly(arg);
+            let mut next_h = h[i] * ratio.clamp(fac_min, fac_max);
+            next_h = if self.last_rejected[i] {
+                next_h.min(h[i])
+            } else {
+                next_h
+            };
+            let retry_h = h[i] * ratio.max(fac_min);
+            accepted[i] = acc;
+            h_new[i] = if acc { next_h } else { retry_h };
+            let bias = b.log2_safety + (0.5 * b.beta) * lg_floor;
+            let upd = live[i] && !rare[i];
+            self.bias_accept[i] = if upd && acc {
+                bias
+            } else {
+                self.bias_accept[i]
+            };
+            self.last_rejected[i] = if upd { !acc } else { self.last_rejected[i] };
+        }
+        if rare.iter().any(|&r| r) {
+            for i in 0..L {
+                if rare[i] {
+                    let mut ctrl = self.lane(i);
+                    let d = ctrl.decide_squared(err2[i], h[i]);
+                    self.set_lane(i, &ctrl);
+                    (accepted[i], h_new[i]) = match d {
+                        StepDecision::Accept { next_h } => (true, next_h),
+                        StepDecision::Reject { retry_h } => (false, retry_h),
+                    };
+                }
+            }
+        }
+        (accepted, h_new)
+    }
+}
+
+/// [`log2_parts`] with the arithmetic shift and the integer-to-float
+/// conversion done by bit operations (the same values: the exponent is a
+/// small integer), so that it vectorises on AVX2.
+#[inline(always)]
+fn log2_parts_lane(x: f64) -> (f64, f64, f64) {
+    const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd;
+    // 2^52 as f64, whose low mantissa bits take a small integer exactly.
+    const TWO52: u64 = 0x4330_0000_0000_0000;
+    let bits = x.to_bits();
+    // (bits − SQRT_HALF) >> 52 (arithmetic) + 1024, by a logical shift of a
+    // value made non-negative.
+    let kb = bits.wrapping_sub(SQRT_HALF).wrapping_add(1 << 62) >> 52;
+    let k = kb.wrapping_sub(1024);
+    let m = f64::from_bits(bits.wrapping_sub(k << 52));
+    let kf = (f64::from_bits(TWO52 | kb) - f64::from_bits(TWO52)) - 1024.0;
+    let t = m - 1.0;
+    (kf, t, log2_q(t))
+}
+
 /// `(e, t, q)` with `log2(x) ≈ e + t q(t)` for a normal `x > 0`:
 /// `x = 2^e (1 + t)` with `1 + t` in `[√½, √2)` (exact, from the bits), and
 /// `q` a degree-7 polynomial fit to `log2(1 + t) / t` at Chebyshev nodes
@@ -199,6 +344,16 @@ fn log2_parts(x: f64) -> (f64, f64, f64) {
     // Bits of √½: subtracting them moves the exponent up by one exactly
     // when the mantissa is >= √2.
     const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd;
+    let bits = x.to_bits();
+    let k = (bits.wrapping_sub(SQRT_HALF) as i64) >> 52;
+    let m = f64::from_bits(bits.wrapping_sub((k as u64) << 52));
+    let t = m - 1.0;
+    (k as f64, t, log2_q(t))
+}
+
+/// The polynomial `q(t)` of [`log2_parts`].
+#[inline(always)]
+fn log2_q(t: f64) -> f64 {
     const Q: [f64; 8] = [
         1.442_694_994_893_046_5,
         -0.721_352_931_362_974_1,
@@ -209,15 +364,9 @@ fn log2_parts(x: f64) -> (f64, f64, f64) {
         0.232_652_578_823_649_3,
         -0.142_759_734_364_193_48,
     ];
-    let bits = x.to_bits();
-    let k = (bits.wrapping_sub(SQRT_HALF) as i64) >> 52;
-    let m = f64::from_bits(bits.wrapping_sub((k as u64) << 52));
-    let t = m - 1.0;
     let t2 = t * t;
     let t4 = t2 * t2;
-    let q = ((Q[0] + Q[1] * t) + (Q[2] + Q[3] * t) * t2)
-        + ((Q[4] + Q[5] * t) + (Q[6] + Q[7] * t) * t2) * t4;
-    (k as f64, t, q)
+    ((Q[0] + Q[1] * t) + (Q[2] + Q[3] * t) * t2) + ((Q[4] + Q[5] * t) + (Q[6] + Q[7] * t) * t2) * t4
 }
 
 /// `log2(x)` to about 1e-7 absolute for a normal `x > 0` (see [`log2_parts`]).
@@ -233,6 +382,15 @@ fn log2_approx(x: f64) -> f64 {
 /// exponent bits. `x = ±inf` gives `inf` / `0` through the fallback.
 #[inline(always)]
 fn exp2_approx(x: f64) -> f64 {
+    if x.is_nan() || x.abs() > 1000.0 {
+        return x.exp2();
+    }
+    exp2_poly(x)
+}
+
+/// [`exp2_approx`] without the fallback: only for `|x| <= 1000`.
+#[inline(always)]
+fn exp2_poly(x: f64) -> f64 {
     const TOINT: f64 = 1.5 / f64::EPSILON;
     const P: [f64; 7] = [
         1.0,
@@ -243,9 +401,6 @@ fn exp2_approx(x: f64) -> f64 {
         0.001_340_042_817_741_915_3,
         0.000_154_614_446_964_617_2,
     ];
-    if x.is_nan() || x.abs() > 1000.0 {
-        return x.exp2();
-    }
     let tn = x + TOINT;
     let n = tn - TOINT;
     let f = x - n;
@@ -326,5 +481,66 @@ mod tests {
             err *= 1.013;
         }
         assert!(worst < 1e-8, "worst {worst:e}");
+    }
+
+    /// Every lane of `PiLanes` decides bit for bit what a scalar controller
+    /// fed the same attempts decides, the rare paths included.
+    #[test]
+    fn lanes_match_scalar() {
+        const L: usize = 8;
+        let base = PiController::new(5);
+        let mut lanes = PiLanes::<L>::new(base);
+        let mut scalar = [base; L];
+        let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+        let mut rand = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        let specials = [
+            0.0,
+            f64::MIN_POSITIVE,
+            f64::MIN_POSITIVE / 3.0,
+            1.0,
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            1e-300,
+            1e300,
+        ];
+        for round in 0..20_000 {
+            let mut err2 = [0.0; L];
+            let mut h = [0.0; L];
+            let mut live = [false; L];
+            for i in 0..L {
+                let r = rand();
+                err2[i] = if r % 97 == 0 {
+                    specials[(r >> 8) as usize % specials.len()]
+                } else {
+                    // log-uniform in about [1e-30, 1e10]
+                    2f64.powf(((r >> 11) as f64 / (1u64 << 53) as f64) * 133.0 - 100.0)
+                };
+                h[i] = 1e-3 * (1.0 + (rand() >> 40) as f64 / (1u64 << 24) as f64);
+                live[i] = rand() % 8 != 0;
+            }
+            if round % 1000 == 999 {
+                lanes.reset_lane(round % L);
+                scalar[round % L].reset();
+            }
+            let (acc, hn) = lanes.decide_squared(&err2, &h, &live);
+            for i in 0..L {
+                if !live[i] {
+                    continue;
+                }
+                let (a, x) = match scalar[i].decide_squared(err2[i], h[i]) {
+                    StepDecision::Accept { next_h } => (true, next_h),
+                    StepDecision::Reject { retry_h } => (false, retry_h),
+                };
+                assert_eq!(acc[i], a, "lane {i}, err2 {:e}", err2[i]);
+                assert_eq!(hn[i].to_bits(), x.to_bits(), "lane {i}, err2 {:e}", err2[i]);
+                assert_eq!(lanes.lane(i), scalar[i]);
+            }
+        }
     }
 }

@@ -63,7 +63,7 @@ pub mod stepper;
 pub mod system;
 pub mod tolerance;
 
-pub use controller::{PiController, StepDecision};
+pub use controller::{PiController, PiLanes, StepDecision};
 pub use dop853::Dop853;
 pub use dopri5::{Dopri5, Dopri5Options, StepControl};
 pub use driver::{integrate, integrate_until, solve, Output, Record, RunReport, Solution};
