@@ -261,9 +261,15 @@ impl<const L: usize> PiLanes<L> {
         let b = &self.base;
         let c = -0.5 * b.expo1;
         let (fac_min, fac_max) = (b.fac_min, b.fac_max);
+        let (log2_safety, half_beta) = (b.log2_safety, 0.5 * b.beta);
+        let mut bias_accept = self.bias_accept;
+        let mut last_rejected = self.last_rejected;
         let mut accepted = [false; L];
         let mut h_new = [0.0; L];
         let mut rare = [false; L];
+        // Straight-line selects only (f64::clamp/max/min written out with
+        // their own comparisons, the same values for the non-NaN ratios of
+        // this path), so that the loop vectorises.
         for i in 0..L {
             let e2 = err2[i];
             // The rare paths (non-finite, below MIN_POSITIVE) go scalar; here
@@ -272,33 +278,33 @@ impl<const L: usize> PiLanes<L> {
             let x = if normal { e2 } else { 1.0 };
             let (e, t, q) = log2_parts_lane(x);
             let l = c * e + (c * t) * q;
-            let lg_floor = (e + t * q).max(LOG2_1E_8);
+            let lg_floor = e + t * q;
+            let lg_floor = if lg_floor < LOG2_1E_8 {
+                LOG2_1E_8
+            } else {
+                lg_floor
+            };
             let acc = x <= 1.0;
-            let arg = l + if acc {
-                self.bias_accept[i]
-            } else {
-                b.log2_safety
-            };
-            rare[i] = live[i] && !(normal && (-1000.0..=1000.0).contains(&arg));
-            let ratio = exp2_poly(arg);
-            let mut next_h = h[i] * ratio.clamp(fac_min, fac_max);
-            next_h = if self.last_rejected[i] {
-                next_h.min(h[i])
-            } else {
-                next_h
-            };
-            let retry_h = h[i] * ratio.max(fac_min);
+            let bias = if acc { bias_accept[i] } else { log2_safety };
+            let arg = l + bias;
+            let in_range = (-1000.0..=1000.0).contains(&arg);
+            rare[i] = live[i] & !(normal & in_range);
+            let ratio = exp2_poly(if in_range { arg } else { 0.0 });
+            let lo = if ratio < fac_min { fac_min } else { ratio };
+            let clamped = if lo > fac_max { fac_max } else { lo };
+            let next_h = h[i] * clamped;
+            let capped = if next_h < h[i] { next_h } else { h[i] };
+            let next_h = if last_rejected[i] { capped } else { next_h };
+            let retry_h = h[i] * lo;
             accepted[i] = acc;
             h_new[i] = if acc { next_h } else { retry_h };
-            let bias = b.log2_safety + (0.5 * b.beta) * lg_floor;
-            let upd = live[i] && !rare[i];
-            self.bias_accept[i] = if upd && acc {
-                bias
-            } else {
-                self.bias_accept[i]
-            };
-            self.last_rejected[i] = if upd { !acc } else { self.last_rejected[i] };
+            let new_bias = log2_safety + half_beta * lg_floor;
+            let upd = live[i] & !rare[i];
+            bias_accept[i] = if upd & acc { new_bias } else { bias_accept[i] };
+            last_rejected[i] = if upd { !acc } else { last_rejected[i] };
         }
+        self.bias_accept = bias_accept;
+        self.last_rejected = last_rejected;
         if rare.iter().any(|&r| r) {
             for i in 0..L {
                 if rare[i] {
