@@ -38,18 +38,23 @@ const MAX_STEPS: u64 = 100_000_000;
 /// `dpend_ode`'s `axpy_n` (older stages first, the newest last).
 #[inline(always)]
 fn axpy_v<const M: usize>(y: &State, h: &V, coef: [f64; M], k: [&State; M]) -> State {
+    // Loops over whole lane vectors, one term at a time (each lane's
+    // operations and their order are those of `axpy_n`).
     let mut out = *y;
     for n in 0..4 {
-        for l in 0..LANES {
-            let h_last = h[l] * coef[M - 1];
-            if M > 1 {
-                let mut acc = -0.0;
-                for j in 0..M - 1 {
-                    acc = madd(coef[j], k[j][n][l], acc);
+        if M > 1 {
+            let mut acc: V = [-0.0; LANES];
+            for j in 0..M - 1 {
+                for l in 0..LANES {
+                    acc[l] = madd(coef[j], k[j][n][l], acc[l]);
                 }
-                out[n][l] = madd(h[l], acc, out[n][l]);
             }
-            out[n][l] = madd(h_last, k[M - 1][n][l], out[n][l]);
+            for l in 0..LANES {
+                out[n][l] = madd(h[l], acc[l], out[n][l]);
+            }
+        }
+        for l in 0..LANES {
+            out[n][l] = madd(h[l] * coef[M - 1], k[M - 1][n][l], out[n][l]);
         }
     }
     out
@@ -86,6 +91,91 @@ where
     ([*k1, k3, k4, k5, k6, k7], y_new)
 }
 
+/// `Pendulum::rhs` in every lane of `ch` ([`rhs_guarded`] with the lanes'
+/// own models as the scalar fallback).
+#[inline(always)]
+fn rhs_of(members: &[Member], ch: &Chunk, y: &State) -> State {
+    let who = ch.who;
+    let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+    rhs_guarded(&ch.c, y, &scalar)
+}
+
+/// The stages of one attempt of every chunk `c` with `run[c]`, with steps
+/// `hs[c]`, into `st[c]`: the operations of [`stages`], *stage-major* (k2 of
+/// every chunk, then k3, ...), so that the right-hand sides of different
+/// chunks, independent of one another, overlap in the out-of-order core
+/// (one chunk's attempt is a dependency chain of six right-hand sides).
+#[inline(always)]
+fn stages_major(members: &[Member], chunks: &[Chunk], run: &[bool], hs: &[V], st: &mut [Stages]) {
+    let n = chunks.len();
+    for c in 0..n {
+        if run[c] {
+            let ch = &chunks[c];
+            let k1 = ch.f;
+            let mut y2 = ch.y;
+            for j in 0..4 {
+                for l in 0..LANES {
+                    y2[j][l] = madd(hs[c][l], A21 * k1[j][l], y2[j][l]);
+                }
+            }
+            st[c].k[0] = k1;
+            st[c].y_old = ch.y;
+            st[c].k[1] = rhs_of(members, ch, &y2);
+        }
+    }
+    for c in 0..n {
+        if run[c] {
+            let (ch, k) = (&chunks[c], &st[c].k);
+            let y3 = axpy_v(&ch.y, &hs[c], [A31, A32], [&k[0], &k[1]]);
+            st[c].k[2] = rhs_of(members, ch, &y3);
+        }
+    }
+    for c in 0..n {
+        if run[c] {
+            let (ch, k) = (&chunks[c], &st[c].k);
+            let y4 = axpy_v(&ch.y, &hs[c], [A41, A42, A43], [&k[0], &k[1], &k[2]]);
+            st[c].k[3] = rhs_of(members, ch, &y4);
+        }
+    }
+    for c in 0..n {
+        if run[c] {
+            let (ch, k) = (&chunks[c], &st[c].k);
+            let y5 = axpy_v(
+                &ch.y,
+                &hs[c],
+                [A51, A52, A53, A54],
+                [&k[0], &k[1], &k[2], &k[3]],
+            );
+            st[c].k[4] = rhs_of(members, ch, &y5);
+        }
+    }
+    for c in 0..n {
+        if run[c] {
+            let (ch, k) = (&chunks[c], &st[c].k);
+            let y6 = axpy_v(
+                &ch.y,
+                &hs[c],
+                [A61, A62, A63, A64, A65],
+                [&k[0], &k[1], &k[2], &k[3], &k[4]],
+            );
+            st[c].k[5] = rhs_of(members, ch, &y6);
+        }
+    }
+    for c in 0..n {
+        if run[c] {
+            let (ch, k) = (&chunks[c], &st[c].k);
+            let y_new = axpy_v(
+                &ch.y,
+                &hs[c],
+                [A71, A73, A74, A75, A76],
+                [&k[0], &k[2], &k[3], &k[4], &k[5]],
+            );
+            st[c].k[6] = rhs_of(members, ch, &y_new);
+            st[c].y_new = y_new;
+        }
+    }
+}
+
 /// One chunk of lanes: each lane an independent `Dopri5` run (and, for
 /// FTLE, its twin, stepped with the lane's steps).
 #[derive(Debug, Clone)]
@@ -111,15 +201,30 @@ struct Chunk {
     since: [usize; LANES],
 }
 
-/// What an attempt did, lane by lane, and its stages (for the dense output).
+/// What an attempt did, lane by lane (its stages, for the dense output, are
+/// in its [`Stages`]).
 struct Outcome {
     accepted: [bool; LANES],
     finished: [bool; LANES],
     failed: [bool; LANES],
     hs: V,
     t_old: V,
+}
+
+/// The per-lane sizes of an attempt ([`Chunk::prepare`]).
+#[derive(Clone, Copy)]
+struct Prepared {
+    hs: V,
+    last: [bool; LANES],
+    failed: [bool; LANES],
+}
+
+/// The stages `k1 … k7` of one chunk's attempt, its old and new states.
+#[derive(Clone, Copy)]
+struct Stages {
+    k: [State; 7],
     y_old: State,
-    k: [State; 6],
+    y_new: State,
 }
 
 /// The settings every lane shares.
@@ -197,12 +302,11 @@ impl Chunk {
         true
     }
 
-    /// One attempt of every live lane (and of its twin when `TWIN`).
+    /// Dopri5's clipping and checks of the next attempt of every live lane:
+    /// the attempt sizes (0 where not live), whether each ends the
+    /// integration, and the lanes that fail here (made not live).
     #[inline(always)]
-    fn attempt<const TWIN: bool>(&mut self, s: &Setup) -> Outcome {
-        let members = s.members;
-        let who = self.who;
-        let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+    fn prepare(&mut self, s: &Setup) -> Prepared {
         let (t_end, h_max) = (s.t_end, s.t_end);
         let mut hs: V = [0.0; LANES];
         let mut last = [false; LANES];
@@ -223,31 +327,46 @@ impl Chunk {
             hs[l] = h;
             last[l] = end;
         }
+        Prepared { hs, last, failed }
+    }
+
+    /// The end of an attempt whose stages are `st` (from
+    /// [`stages_major`]): the error norm, every live lane's decision, and
+    /// the accepted lanes' new state (and twin's, when `TWIN`).
+    #[inline(always)]
+    fn conclude<const TWIN: bool>(&mut self, s: &Setup, p: Prepared, st: &Stages) -> Outcome {
+        let members = s.members;
+        let who = self.who;
+        let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+        let t_end = s.t_end;
+        let Prepared { hs, last, failed } = p;
         let y = self.y;
-        let (k, y_new) = stages(&self.c, &y, &self.f, &hs, &scalar);
-        let [k1, k3, k4, k5, k6, k7] = &k;
+        let y_new = st.y_new;
+        let [k1, _, k3, k4, k5, k6, k7] = &st.k;
         let err_old = axpy_v(
             &[[-0.0; LANES]; 4],
             &hs,
             [E1, E3, E4, E5, E6],
             [k1, k3, k4, k5, k6],
         );
-        // Dopri5's error_norm_sq_fsal: the scaled errors, summed pairwise.
+        // Dopri5's error_norm_sq_fsal: the scaled errors, summed pairwise;
+        // NaN where y_new or k7 is not finite (as Dopri5's rejection of a
+        // non-finite attempt). Only f64 operations, so that it vectorises:
+        // `bad` is 0 where every component is finite (x · 0 = ±0), NaN else.
         let mut sq = [[0.0; LANES]; 4];
+        let mut bad: V = [0.0; LANES];
         for n in 0..4 {
             for l in 0..LANES {
                 let inv = 1.0 / (s.atol + s.rtol * y[n][l].abs().max(y_new[n][l].abs()));
                 let e = madd((hs[l] * E7) * inv, k7[n][l], err_old[n][l] * inv);
                 sq[n][l] = e * e;
+                bad[l] += y_new[n][l] * 0.0 + k7[n][l] * 0.0;
             }
         }
         let mut err2: V = [0.0; LANES];
-        let mut finite = [true; LANES];
         for l in 0..LANES {
-            err2[l] = ((sq[0][l] + sq[1][l]) + (sq[2][l] + sq[3][l])) * (1.0 / 4.0);
-            for n in 0..4 {
-                finite[l] &= y_new[n][l].is_finite() && k7[n][l].is_finite();
-            }
+            let e2 = ((sq[0][l] + sq[1][l]) + (sq[2][l] + sq[3][l])) * (1.0 / 4.0);
+            err2[l] = if bad[l] == 0.0 { e2 } else { f64::NAN };
         }
         let twin = if TWIN {
             Some(stages(&self.c, &self.ty, &self.tf, &hs, &scalar))
@@ -255,9 +374,6 @@ impl Chunk {
             None
         };
         let t_old = self.t;
-        for l in 0..LANES {
-            err2[l] = if finite[l] { err2[l] } else { f64::NAN };
-        }
         // Every live lane's PiController::decide_squared, vectorised.
         let live = self.live;
         let (acc, h_new) = self.ctrl.decide_squared(&err2, &hs, &live);
@@ -304,8 +420,6 @@ impl Chunk {
             failed,
             hs,
             t_old,
-            y_old: y,
-            k,
         }
     }
 
@@ -335,16 +449,16 @@ impl Chunk {
 /// Where |θ| first passes π within an accepted step of lane `l`: Brent on
 /// `Dopri5`'s continuous extension (the dense output of the step, order 4)
 /// for each angle that ended beyond π, the earlier one.
-fn dense_crossing(o: &Outcome, y_new: &State, l: usize) -> f64 {
+fn dense_crossing(o: &Outcome, st: &Stages, y_new: &State, l: usize) -> f64 {
     let hs = o.hs[l];
-    let [k1, k3, k4, k5, k6, k7] = &o.k;
+    let [k1, _, k3, k4, k5, k6, k7] = &st.k;
     let mut best = f64::INFINITY;
     for j in 0..2 {
         if y_new[j][l].abs() <= PI {
             continue;
         }
         // Dopri5's CONTD5 coefficients for this component.
-        let y = o.y_old[j][l];
+        let y = st.y_old[j][l];
         let ydiff = y_new[j][l] - y;
         let bspl = hs * k1[j][l] - ydiff;
         let r3 = ydiff - hs * k7[j][l] - bspl;
@@ -449,17 +563,42 @@ pub(crate) fn tile(
         Quantity::Ftle { d0, renorm_steps } => (Some(d0), renorm_steps.max(1)),
         _ => (None, 1),
     };
+    let zero = [[0.0; LANES]; 4];
+    let mut st = vec![
+        Stages {
+            k: [zero; 7],
+            y_old: zero,
+            y_new: zero,
+        };
+        nch
+    ];
+    let none = Prepared {
+        hs: [0.0; LANES],
+        last: [false; LANES],
+        failed: [false; LANES],
+    };
     loop {
-        let mut running = false;
-        for ch in chunks.iter_mut() {
-            if !ch.live.iter().any(|&a| a) {
+        let mut run = [false; CHUNKS];
+        let mut prep = [none; CHUNKS];
+        for (c, ch) in chunks.iter_mut().enumerate() {
+            if ch.live.iter().any(|&a| a) {
+                run[c] = true;
+                prep[c] = ch.prepare(&s);
+            }
+        }
+        if !run.iter().any(|&r| r) {
+            break;
+        }
+        let hs: [V; CHUNKS] = std::array::from_fn(|c| prep[c].hs);
+        stages_major(members, &chunks, &run, &hs, &mut st);
+        for (c, ch) in chunks.iter_mut().enumerate() {
+            if !run[c] {
                 continue;
             }
-            running = true;
             let o = if ftle.is_some() {
-                ch.attempt::<true>(&s)
+                ch.conclude::<true>(&s, prep[c], &st[c])
             } else {
-                ch.attempt::<false>(&s)
+                ch.conclude::<false>(&s, prep[c], &st[c])
             };
             for l in 0..LANES {
                 if o.failed[l] {
@@ -479,16 +618,13 @@ pub(crate) fn tile(
                 }
                 let mut flip = None;
                 if *q == Quantity::FlipTime && (ch.y[0][l].abs() > PI || ch.y[1][l].abs() > PI) {
-                    flip = Some(dense_crossing(&o, &ch.y, l));
+                    flip = Some(dense_crossing(&o, &st[c], &ch.y, l));
                 }
                 if flip.is_some() || o.finished[l] {
                     finish(ch, l, &s, out, flip);
                     next(ch, l, &mut queue, out);
                 }
             }
-        }
-        if !running {
-            break;
         }
     }
 }
