@@ -169,6 +169,11 @@ impl Gl4Chunk {
         for l in 0..LANES {
             active[l] = live[l] && !self.failed[l];
         }
+        // 0.0 for the lanes still iterating, 1.0 for the frozen ones.
+        let mut keep: V = [0.0; LANES];
+        for l in 0..LANES {
+            keep[l] = if active[l] { 0.0 } else { 1.0 };
+        }
         let mut delta_old: V = [f64::INFINITY; LANES];
         let mut k = 0u32;
         while active.iter().any(|&a| a) {
@@ -185,21 +190,46 @@ impl Gl4Chunk {
             }
             let mut diff: V = [0.0; LANES];
             let mut z_norm: V = [0.0; LANES];
-            let mut finite = [true; LANES];
+            // 0 where every new iterate is finite (x · 0 = ±0), NaN else: f64
+            // operations only, like the selects on `keep`, so that the
+            // bookkeeping vectorises at full width.
+            let mut bad: V = [0.0; LANES];
+            let mut zn = [[[0.0; LANES]; 4]; 2];
             for i in 0..2 {
                 for n in 0..4 {
                     for l in 0..LANES {
                         let mut acc = 0.0;
                         acc += GL4.a[i][0] * f[0][n][l];
                         acc += GL4.a[i][1] * f[1][n][l];
-                        let znew = hs * acc;
-                        finite[l] &= znew.is_finite();
-                        diff[l] = diff[l].max((znew - z[i][n][l]).abs());
-                        z_norm[l] = z_norm[l].max(znew.abs());
-                        // Frozen lanes keep their converged iterate.
-                        z[i][n][l] = if active[l] { znew } else { z[i][n][l] };
+                        zn[i][n][l] = hs * acc;
                     }
                 }
+            }
+            for i in 0..2 {
+                for n in 0..4 {
+                    for l in 0..LANES {
+                        let znew = zn[i][n][l];
+                        bad[l] += znew * 0.0;
+                        diff[l] = diff[l].max((znew - z[i][n][l]).abs());
+                        z_norm[l] = z_norm[l].max(znew.abs());
+                    }
+                }
+            }
+            // Frozen lanes keep their converged iterate.
+            for i in 0..2 {
+                for n in 0..4 {
+                    for l in 0..LANES {
+                        z[i][n][l] = if keep[l] == 0.0 {
+                            zn[i][n][l]
+                        } else {
+                            z[i][n][l]
+                        };
+                    }
+                }
+            }
+            let mut finite = [true; LANES];
+            for l in 0..LANES {
+                finite[l] = bad[l] == 0.0;
             }
             // The stopping test of every lane, branch-free (so it vectorises).
             for l in 0..LANES {
@@ -216,6 +246,7 @@ impl Gl4Chunk {
                 self.failed[l] |= fail;
                 delta_old[l] = if act && !done { delta } else { delta_old[l] };
                 active[l] = act && !done && !fail;
+                keep[l] = if active[l] { 0.0 } else { 1.0 };
             }
         }
         // y_{n+1} = y_n + Σ d_i Z_i with compensated summation.
