@@ -110,70 +110,70 @@ fn stages_major(members: &[Member], chunks: &[Chunk], run: &[bool], hs: &[V], st
     let n = chunks.len();
     for c in 0..n {
         if run[c] {
-            let ch = &chunks[c];
-            let k1 = ch.f;
-            let mut y2 = ch.y;
-            for j in 0..4 {
-                for l in 0..LANES {
-                    y2[j][l] = madd(hs[c][l], A21 * k1[j][l], y2[j][l]);
+            st[c].k[0] = chunks[c].f;
+            st[c].y_old = chunks[c].y;
+        }
+    }
+    // Stages 2 to 7 through one loop over the rows of the tableau, so that
+    // the loop body (one inlined right-hand side) stays small enough for
+    // the core's decoded-instruction cache.
+    for (s, row) in ROWS.iter().enumerate() {
+        for c in 0..n {
+            if run[c] {
+                let ch = &chunks[c];
+                let ys = axpy_row(&ch.y, &hs[c], row, &st[c].k);
+                if s == ROWS.len() - 1 {
+                    st[c].y_new = ys;
                 }
+                st[c].k[s + 1] = rhs_of(members, ch, &ys);
             }
-            st[c].k[0] = k1;
-            st[c].y_old = ch.y;
-            st[c].k[1] = rhs_of(members, ch, &y2);
         }
     }
-    for c in 0..n {
-        if run[c] {
-            let (ch, k) = (&chunks[c], &st[c].k);
-            let y3 = axpy_v(&ch.y, &hs[c], [A31, A32], [&k[0], &k[1]]);
-            st[c].k[2] = rhs_of(members, ch, &y3);
+}
+
+/// The stage combinations of stages 2 to 7 (the last is `y_new`), as
+/// `(coefficient, stage index)` terms in [`stages`]'s order.
+const ROWS: [&[(f64, usize)]; 6] = [
+    &[(A21, 0)],
+    &[(A31, 0), (A32, 1)],
+    &[(A41, 0), (A42, 1), (A43, 2)],
+    &[(A51, 0), (A52, 1), (A53, 2), (A54, 3)],
+    &[(A61, 0), (A62, 1), (A63, 2), (A64, 3), (A65, 4)],
+    &[(A71, 0), (A73, 2), (A74, 3), (A75, 4), (A76, 5)],
+];
+
+/// [`axpy_v`] with the terms `row` of the stages `k` (one term: the
+/// second stage's `y + h (a21 k1)` of [`stages`]): the same operations in
+/// the same order.
+#[inline(always)]
+fn axpy_row(y: &State, h: &V, row: &[(f64, usize)], k: &[State; 7]) -> State {
+    let m = row.len();
+    let mut out = *y;
+    if m == 1 {
+        let (c1, j1) = row[0];
+        for n in 0..4 {
+            for l in 0..LANES {
+                out[n][l] = madd(h[l], c1 * k[j1][n][l], out[n][l]);
+            }
+        }
+        return out;
+    }
+    for n in 0..4 {
+        let mut acc: V = [-0.0; LANES];
+        for &(cj, j) in &row[..m - 1] {
+            for l in 0..LANES {
+                acc[l] = madd(cj, k[j][n][l], acc[l]);
+            }
+        }
+        for l in 0..LANES {
+            out[n][l] = madd(h[l], acc[l], out[n][l]);
+        }
+        let (cl, jl) = row[m - 1];
+        for l in 0..LANES {
+            out[n][l] = madd(h[l] * cl, k[jl][n][l], out[n][l]);
         }
     }
-    for c in 0..n {
-        if run[c] {
-            let (ch, k) = (&chunks[c], &st[c].k);
-            let y4 = axpy_v(&ch.y, &hs[c], [A41, A42, A43], [&k[0], &k[1], &k[2]]);
-            st[c].k[3] = rhs_of(members, ch, &y4);
-        }
-    }
-    for c in 0..n {
-        if run[c] {
-            let (ch, k) = (&chunks[c], &st[c].k);
-            let y5 = axpy_v(
-                &ch.y,
-                &hs[c],
-                [A51, A52, A53, A54],
-                [&k[0], &k[1], &k[2], &k[3]],
-            );
-            st[c].k[4] = rhs_of(members, ch, &y5);
-        }
-    }
-    for c in 0..n {
-        if run[c] {
-            let (ch, k) = (&chunks[c], &st[c].k);
-            let y6 = axpy_v(
-                &ch.y,
-                &hs[c],
-                [A61, A62, A63, A64, A65],
-                [&k[0], &k[1], &k[2], &k[3], &k[4]],
-            );
-            st[c].k[5] = rhs_of(members, ch, &y6);
-        }
-    }
-    for c in 0..n {
-        if run[c] {
-            let (ch, k) = (&chunks[c], &st[c].k);
-            let y_new = axpy_v(
-                &ch.y,
-                &hs[c],
-                [A71, A73, A74, A75, A76],
-                [&k[0], &k[2], &k[3], &k[4], &k[5]],
-            );
-            st[c].k[6] = rhs_of(members, ch, &y_new);
-            st[c].y_new = y_new;
-        }
-    }
+    out
 }
 
 /// One chunk of lanes: each lane an independent `Dopri5` run (and, for
