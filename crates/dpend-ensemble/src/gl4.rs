@@ -231,15 +231,18 @@ impl Gl4Chunk {
             for l in 0..LANES {
                 finite[l] = bad[l] == 0.0;
             }
-            // The stopping test of every lane, branch-free (so it vectorises).
+            // The stopping test of every lane: the arithmetic in a loop of
+            // f64 only (so it vectorises), the bookkeeping after it.
+            let mut delta: V = [0.0; LANES];
+            let mut done = [false; LANES];
             for l in 0..LANES {
-                let delta = if diff[l] == 0.0 {
-                    0.0
-                } else {
-                    diff[l] / z_norm[l]
-                };
+                let q = diff[l] / z_norm[l];
+                delta[l] = if diff[l] == 0.0 { 0.0 } else { q };
                 let at_floor = diff[l] <= ROUND_OFF_FLOOR * y_norm[l].max(z_norm[l]);
-                let done = delta <= CONVERGED || (delta >= delta_old[l] && at_floor);
+                done[l] = delta[l] <= CONVERGED || (delta[l] >= delta_old[l] && at_floor);
+            }
+            for l in 0..LANES {
+                let (delta, done) = (delta[l], done[l]);
                 let act = active[l];
                 self.iterations[l] += u64::from(act);
                 let fail = act && (!finite[l] || (!done && k >= MAX_ITERATIONS));
