@@ -1,7 +1,7 @@
 //! `dpend classify`.
 
 use crate::cli::{ClassifyArgs, IntegratorArg, MethodArg, SolverArgs};
-use crate::config::{layered, start_warnings, Sources, UsageError};
+use crate::config::{layered, start_warnings, UsageError};
 use dpend::analysis::classify::{classify, ClassifyOptions};
 use dpend::analysis::AnalysisError;
 use serde_json::json;
@@ -17,13 +17,7 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
         atol: args.atol,
         ..SolverArgs::default()
     };
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &solver,
-    })?;
+    let l = layered(&args.scenario.sources(&solver))?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     for w in start_warnings(&p, &y0, l.preset_name()) {

@@ -69,18 +69,9 @@ pub enum Command {
 /// `dpend classify`.
 #[derive(Debug, Args)]
 pub struct ClassifyArgs {
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml). Its `[solver]` tolerances apply.
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     /// Length of the orbit (and the Lyapunov averaging time), s, >= 20 [default 500].
     #[arg(long)]
     pub duration: Option<f64>,
@@ -121,18 +112,9 @@ pub enum IntegratorArg {
 /// `dpend lyapunov`.
 #[derive(Debug, Args)]
 pub struct LyapunovArgs {
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml). Its `[solver]` tolerances apply.
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     /// Estimator [default benettin].
     #[arg(long, value_enum, default_value_t = LyapunovMethod::Benettin)]
     pub method: LyapunovMethod,
@@ -191,18 +173,9 @@ pub enum DirectionArg {
 /// `dpend poincare`.
 #[derive(Debug, Args)]
 pub struct PoincareArgs {
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub solver: SolverArgs,
@@ -242,6 +215,37 @@ pub struct PoincareArgs {
     /// No summary or warnings on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+}
+
+/// Where a command's scenario comes from, in layers: a preset, then a
+/// scenario file, then the model and start flags (see `config::layered`).
+#[derive(Debug, Args, Default, Clone)]
+pub struct ScenarioArgs {
+    /// Start from a named scenario (see `dpend presets`).
+    #[arg(long)]
+    pub preset: Option<String>,
+    /// Scenario file (TOML; see examples/scenario.toml): model, start and solver settings, under the flags.
+    #[arg(long, value_name = "FILE.toml")]
+    pub config: Option<PathBuf>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub model: ModelArgs,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub state: StateArgs,
+}
+
+impl ScenarioArgs {
+    /// The layers for `config::layered`, with `solver` as the command's solver flags.
+    pub fn sources<'a>(&'a self, solver: &'a SolverArgs) -> crate::config::Sources<'a> {
+        crate::config::Sources {
+            preset: &self.preset,
+            config: &self.config,
+            model: &self.model,
+            state: &self.state,
+            solver,
+        }
+    }
 }
 
 /// The model's parameters.
@@ -377,18 +381,9 @@ pub enum Format {
 /// `dpend simulate`.
 #[derive(Debug, Args)]
 pub struct SimulateArgs {
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub solver: SolverArgs,

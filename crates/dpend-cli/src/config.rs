@@ -598,13 +598,7 @@ pub fn start_warnings(pendulum: &Pendulum, y0: &[f64; 4], preset: Option<&str>) 
 /// # Errors
 /// A [`UsageError`] that names the offending field and its allowed range.
 pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &args.solver,
-    })?;
+    let l = layered(&args.scenario.sources(&args.solver))?;
     let pendulum = l.pendulum()?;
     let y0 = l.initial_state(&pendulum)?;
     let t_end = l.t_end(true, 10.0)?;

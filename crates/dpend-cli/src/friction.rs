@@ -175,7 +175,7 @@ pub fn setup(args: &SimulateArgs, preset: Option<&str>) -> Result<Option<HybridS
         .unwrap_or_default();
     let mut any = preset.and_then(dpend::hybrid::presets::forces).is_some();
     let mut smooth = None;
-    if let Some(path) = &args.config {
+    if let Some(path) = &args.scenario.config {
         let f = read_scenario(path)?;
         for (j, fj) in [
             (Joint::Shoulder, f.friction.shoulder),

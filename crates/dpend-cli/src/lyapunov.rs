@@ -1,7 +1,7 @@
 //! `dpend lyapunov`.
 
 use crate::cli::{IntegratorArg, LyapunovArgs, LyapunovMethod, MethodArg, SolverArgs};
-use crate::config::{layered, start_warnings, Sources, UsageError};
+use crate::config::{layered, start_warnings, UsageError};
 use crate::output::with_exporter;
 use dpend::analysis::lyapunov::{
     largest_exponent, separation, spectrum, BenettinOptions, FitRange, SeparationOptions,
@@ -39,13 +39,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
         atol: args.atol,
         ..SolverArgs::default()
     };
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &solver,
-    })?;
+    let l = layered(&args.scenario.sources(&solver))?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     let integrator = l.integrator(1e-10)?;

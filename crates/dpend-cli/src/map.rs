@@ -3,7 +3,7 @@
 //! optionally one shard (a block of rows) of the map at a time; and
 //! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
-use crate::cli::{DirectionArg, MethodArg, ModelArgs, SolverArgs, StateArgs};
+use crate::cli::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
 use crate::config::{layered, Sources, UsageError};
 use crate::output::Staged;
 use clap::{Args, ValueEnum};
@@ -88,18 +88,9 @@ pub struct MapArgs {
     /// Which crossings count and fix the seeds' missing velocity: rising (for θ2: ω2 > 0) or falling (poincare) [default rising].
     #[arg(long, value_enum)]
     pub direction: Option<DirectionArg>,
-    /// Start from a named scenario (see `dpend presets`) for everything the axes leave alone.
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub solver: SolverArgs,
@@ -325,7 +316,7 @@ fn poincare_quantity(
         if !v.is_finite() {
             return Err(bad());
         }
-        section.value = if args.state.degrees {
+        section.value = if args.scenario.state.degrees {
             v.to_radians()
         } else {
             v
@@ -404,7 +395,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             }
         }
     } else {
-        let s = &args.state;
+        let s = &args.scenario.state;
         if s.theta1.is_some()
             || s.theta2.is_some()
             || s.omega1.is_some()
@@ -425,13 +416,13 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         )
         .map_err(Into::into);
     }
-    let x = axis("x", &args.x, args.state.degrees)?;
-    let y = axis("y", &args.y, args.state.degrees)?;
+    let x = axis("x", &args.x, args.scenario.state.degrees)?;
+    let y = axis("y", &args.y, args.scenario.state.degrees)?;
     if x.param == y.param {
         return usage(format!("--x and --y both vary {}", x.param.name())).map_err(Into::into);
     }
     // The axes may set the angles: give the layers placeholders where none came.
-    let mut state = args.state.clone();
+    let mut state = args.scenario.state.clone();
     let sets = |p: Param| poincare || x.param == p || y.param == p;
     if sets(Param::Theta1) && state.theta1.is_none() {
         state.theta1 = Some(0.0);
@@ -440,9 +431,9 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         state.theta2 = Some(0.0);
     }
     let lay = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
+        preset: &args.scenario.preset,
+        config: &args.scenario.config,
+        model: &args.scenario.model,
         state: &state,
         solver: &args.solver,
     })?;

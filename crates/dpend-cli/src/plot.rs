@@ -1,7 +1,7 @@
 //! `dpend plot KIND` and `dpend animate`: pictures and animations (dpend-plot).
 
-use crate::cli::{ModelArgs, SolverArgs, StateArgs};
-use crate::config::{layered, start_warnings, Layered, Sources, UsageError};
+use crate::cli::{ScenarioArgs, SolverArgs};
+use crate::config::{layered, start_warnings, Layered, UsageError};
 use clap::{Args, ValueEnum};
 use dpend::analysis::linearize::{linearization_error, LinErrOptions};
 use dpend::analysis::lyapunov::{largest_exponent, separation, BenettinOptions, SeparationOptions};
@@ -68,18 +68,9 @@ pub struct PlotArgs {
     /// The title [default: what is drawn, and from which scenario].
     #[arg(long)]
     pub title: Option<String>,
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub solver: SolverArgs,
@@ -154,18 +145,9 @@ pub struct AnimateArgs {
     /// Difference of θ1 between neighbouring members of the ensemble, rad (degrees with --degrees), > 0 [default 1e-6].
     #[arg(long, default_value_t = 1e-6)]
     pub spread: f64,
-    /// Start from a named scenario (see `dpend presets`).
-    #[arg(long)]
-    pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml).
-    #[arg(long, value_name = "FILE.toml")]
-    pub config: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub model: ModelArgs,
-    #[command(flatten)]
-    #[allow(missing_docs)]
-    pub state: StateArgs,
+    pub scenario: ScenarioArgs,
     /// Integrator [default dop853].
     #[arg(long, value_enum)]
     pub method: Option<crate::cli::IntegratorArg>,
@@ -261,13 +243,7 @@ fn deg_scale(degrees: bool) -> f64 {
 /// `dpend plot KIND`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output).map_err(plot_err)?;
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &args.solver,
-    })?;
+    let l = layered(&args.scenario.sources(&args.solver))?;
     let p = l.pendulum()?;
     let integ = l.integrator(1e-10)?;
     let theme = Theme::default();
@@ -417,7 +393,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                         "invalid value for `energy`: {e} (must be finite)"
                     )));
                 }
-                let s = deg_scale(args.state.degrees);
+                let s = deg_scale(args.scenario.state.degrees);
                 let (ra, na) = range(
                     "seed-angle",
                     args.seed_angle.as_deref().unwrap_or("-3:3:9"),
@@ -567,7 +543,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             }
         }
         PlotKind::Linerr => {
-            let deg = args.state.degrees;
+            let deg = args.scenario.state.degrees;
             let list: Vec<f64> = match &args.deflect {
                 None => vec![2f64.to_radians(), 5f64.to_radians()],
                 Some(s) => s
@@ -669,7 +645,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
             args.ensemble
         )));
     }
-    let spread = args.spread * deg_scale(args.state.degrees);
+    let spread = args.spread * deg_scale(args.scenario.state.degrees);
     if !(spread.is_finite() && spread > 0.0) {
         return Err(usage(format!(
             "invalid value for `spread`: {} (must be a finite number > 0)",
@@ -685,13 +661,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
         atol: args.atol,
         ..SolverArgs::default()
     };
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &solver,
-    })?;
+    let l = layered(&args.scenario.sources(&solver))?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     let integ = l.integrator(1e-10)?;
@@ -790,10 +760,7 @@ fn stiction(
 ) -> anyhow::Result<dpend_plot::StictionPlot> {
     use dpend::hybrid::{self, HybridPendulum, Options};
     let sim = crate::cli::SimulateArgs {
-        preset: args.preset.clone(),
-        config: args.config.clone(),
-        model: args.model.clone(),
-        state: args.state.clone(),
+        scenario: args.scenario.clone(),
         solver: args.solver.clone(),
         friction: args.friction.clone(),
         format: crate::cli::Format::Csv,

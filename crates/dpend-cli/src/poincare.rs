@@ -1,7 +1,7 @@
 //! `dpend poincare`.
 
 use crate::cli::{DirectionArg, PoincareArgs};
-use crate::config::{layered, start_warnings, Sources, UsageError};
+use crate::config::{layered, start_warnings, UsageError};
 use crate::output::with_exporter;
 use dpend::analysis::poincare::{
     fixed_energy_map, seed_grid, stream_orbit, Coord, Crossing, PoincareSection, SectionRun,
@@ -54,7 +54,7 @@ fn range(field: &str, text: &str, scale: f64) -> Result<([f64; 2], usize), Usage
 
 fn section_of(args: &PoincareArgs) -> Result<PoincareSection, UsageError> {
     let mut sec = PoincareSection::default();
-    let deg = if args.state.degrees {
+    let deg = if args.scenario.state.degrees {
         std::f64::consts::PI / 180.0
     } else {
         1.0
@@ -121,13 +121,7 @@ fn row(p: &Pendulum, c: &Crossing) -> [f64; 11] {
 
 /// `dpend poincare`.
 pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
-    let l = layered(&Sources {
-        preset: &args.preset,
-        config: &args.config,
-        model: &args.model,
-        state: &args.state,
-        solver: &args.solver,
-    })?;
+    let l = layered(&args.scenario.sources(&args.solver))?;
     if args.solver.dt.is_some() || args.solver.step.is_some() {
         return Err(UsageError(
             "`dt` and `step` do not apply to poincare (crossings are events)".into(),
@@ -176,7 +170,7 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
                 UsageError(format!("invalid value for `energy`: {e} (must be finite)")).into(),
             );
         }
-        let deg = if args.state.degrees {
+        let deg = if args.scenario.state.degrees {
             std::f64::consts::PI / 180.0
         } else {
             1.0
