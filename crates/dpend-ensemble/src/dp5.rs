@@ -60,35 +60,22 @@ fn axpy_v<const M: usize>(y: &State, h: &V, coef: [f64; M], k: [&State; M]) -> S
     out
 }
 
-/// The stages of one attempt from `y` with first stage `k1` and steps `hs`:
-/// `([k1, k3, k4, k5, k6, k7], y_new)`.
+/// The stages of one attempt from `y` with first stage `k1` and steps `hs`
+/// (the FTLE twin's): `([k1, ..., k7], y_new)`, through the same row loop
+/// as [`stages_major`].
 #[inline(always)]
-fn stages<F>(c: &Coeffs, y: &State, k1: &State, hs: &V, scalar: &F) -> ([State; 6], State)
+fn stages<F>(c: &Coeffs, y: &State, k1: &State, hs: &V, scalar: &F) -> ([State; 7], State)
 where
     F: Fn(usize, &[f64; 4]) -> [f64; 4],
 {
-    let mut y2 = *y;
-    for n in 0..4 {
-        for l in 0..LANES {
-            y2[n][l] = madd(hs[l], A21 * k1[n][l], y2[n][l]);
-        }
+    let mut k = [*k1; 7];
+    let mut y_new = *y;
+    for (s, row) in ROWS.iter().enumerate() {
+        let ys = axpy_row(y, hs, row, &k);
+        k[s + 1] = rhs_guarded(c, &ys, scalar);
+        y_new = ys;
     }
-    let k2 = rhs_guarded(c, &y2, scalar);
-    let k3 = rhs_guarded(c, &axpy_v(y, hs, [A31, A32], [k1, &k2]), scalar);
-    let k4 = rhs_guarded(c, &axpy_v(y, hs, [A41, A42, A43], [k1, &k2, &k3]), scalar);
-    let k5 = rhs_guarded(
-        c,
-        &axpy_v(y, hs, [A51, A52, A53, A54], [k1, &k2, &k3, &k4]),
-        scalar,
-    );
-    let k6 = rhs_guarded(
-        c,
-        &axpy_v(y, hs, [A61, A62, A63, A64, A65], [k1, &k2, &k3, &k4, &k5]),
-        scalar,
-    );
-    let y_new = axpy_v(y, hs, [A71, A73, A74, A75, A76], [k1, &k3, &k4, &k5, &k6]);
-    let k7 = rhs_guarded(c, &y_new, scalar);
-    ([*k1, k3, k4, k5, k6, k7], y_new)
+    (k, y_new)
 }
 
 /// `Pendulum::rhs` in every lane of `ch` ([`rhs_guarded`] with the lanes'
@@ -132,7 +119,7 @@ fn stages_major(members: &[Member], chunks: &[Chunk], run: &[bool], hs: &[V], st
 }
 
 /// The stage combinations of stages 2 to 7 (the last is `y_new`), as
-/// `(coefficient, stage index)` terms in [`stages`]'s order.
+/// `(coefficient, stage index)` terms in `Dopri5::step`'s order.
 const ROWS: [&[(f64, usize)]; 6] = [
     &[(A21, 0)],
     &[(A31, 0), (A32, 1)],
@@ -143,8 +130,8 @@ const ROWS: [&[(f64, usize)]; 6] = [
 ];
 
 /// [`axpy_v`] with the terms `row` of the stages `k` (one term: the
-/// second stage's `y + h (a21 k1)` of [`stages`]): the same operations in
-/// the same order.
+/// second stage's `y + h (a21 k1)` of `Dopri5::step`): the same operations
+/// in the same order.
 #[inline(always)]
 fn axpy_row(y: &State, h: &V, row: &[(f64, usize)], k: &[State; 7]) -> State {
     let m = row.len();
@@ -403,7 +390,7 @@ impl Chunk {
                         self.ty[n][l]
                     };
                     self.tf[n][l] = if accepted[l] {
-                        tk[5][n][l]
+                        tk[6][n][l]
                     } else {
                         self.tf[n][l]
                     };
