@@ -82,7 +82,7 @@ pub fn rhs(c: &Coeffs, y: &State) -> State {
         let inv = 1.0 / madd(ks, ks, c.det0[i]);
         let w1 = madd(c.j2[i], y[2][i], -(kc * y[3][i])) * inv;
         let w2 = madd(c.j1[i], y[3][i], -(kc * y[2][i])) * inv;
-        let t3 = c.k[i] * w1 * w2 * sd;
+        let t3 = ks * w1 * w2;
         out[0][i] = w1;
         out[1][i] = w2;
         out[2][i] = madd(-c.g1[i], s1[i], -t3);

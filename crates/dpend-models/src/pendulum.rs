@@ -442,7 +442,7 @@ impl<F: GeneralizedForces> System<4> for Pendulum<F> {
     fn rhs(&self, t: f64, y: &[f64; 4]) -> [f64; 4] {
         let [s1, _c1, s2, _c2, sd, cd] = Self::trig(y[0], y[1]);
         let [w1, w2] = self.velocities_with(sd, cd, y[2], y[3]);
-        let t3 = self.k * w1 * w2 * sd;
+        let t3 = self.k * sd * w1 * w2;
         let [q1, q2] = self.forces.forces(t, y, [w1, w2]);
         [
             w1,

@@ -10,9 +10,14 @@
 //! on `[−π/4, π/4]` with the reduction's tail carried into the kernels. The
 //! code is arranged for a short critical path: the reduced argument's main
 //! part is ready after one subtraction (the rounding errors go into the
-//! tail), the polynomials are evaluated in Estrin's scheme, the quadrant is
-//! applied with bit masks rather than branches, and where the target has FMA
-//! the multiply-adds are fused. The result is within 1 ulp of the exact
+//! tail), the polynomials are evaluated in a nested Estrin scheme (in `z`
+//! and `z²`, no `z⁴`), the quadrant is applied with selects and sign bits
+//! rather than branches, and where the target has FMA the multiply-adds are
+//! fused. The same code is the inner loop of `dpend-ensemble`'s vector lanes,
+//! which are bound by the multiply/FMA pipes rather than by latency, so it
+//! also counts multiplies: 23 multiplies or FMAs per `(sin, cos)` pair
+//! (fdlibm's expressions take 26), a select and two sign flips for the
+//! quadrant. The result is within 1 ulp of the exact
 //! value (tested against the platform's libm on millions of arguments,
 //! including neighbours of multiples of π/2). Arguments beyond `2^19 π` (and
 //! NaN or infinities) fall back to `f64::sin_cos`.
@@ -47,33 +52,40 @@ const C6: f64 = -1.135_964_755_778_819_482_65e-11;
 
 use dpend_ode::arith::madd;
 
-/// fdlibm `__kernel_sin(x, y, 1)` for `x + y` in `[−π/4, π/4]`: the same
-/// polynomial, evaluated in Estrin's scheme, and the final sum regrouped so
-/// that only three operations follow the polynomial.
+/// fdlibm `__kernel_sin(x, y, 1)` for `x + y` in `[−π/4, π/4]`, with its
+/// polynomial: `sin(x + y) ≈ x + v P(z) + y (1 − z/2)` where `z = x²`,
+/// `v = z x` and `P(z) = S1 + S2 z + … + S6 z⁵`. `P` is evaluated in a
+/// nested Estrin scheme, and the small terms are summed by one FMA before
+/// they meet `x` (fdlibm: `x − ((z (y/2 − v r) − y) − v S1)`, the same
+/// terms grouped for a machine without FMA, one multiply more). Written as
+/// `x − (v (−P) + (z/2 · y − y))`, the same value, so that `sin(−0) = −0`.
 #[inline(always)]
 fn kernel_sin(x: f64, y: f64) -> f64 {
     let z = x * x;
     let v = z * x;
     let z2 = z * z;
-    let r = madd(z2, madd(z2, S6, madd(z, S5, S4)), madd(z, S3, S2));
-    // fdlibm: x − ((z (y/2 − v r) − y) − v S1); the part without r first.
-    // z (y/2) = (z/2) y exactly: the product with z/2, which the cos kernel
-    // forms too (one multiply for both).
-    let a = madd(-v, S1, madd(0.5 * z, y, -y));
-    x - madd(-(v * z), r, a)
+    // −P(z): the coefficients negated (exactly), nested in z and z².
+    let p = madd(
+        z2,
+        madd(z2, madd(z, -S6, -S5), madd(z, -S4, -S3)),
+        madd(z, -S2, -S1),
+    );
+    // z/2 · y − y = −y (1 − z/2) (z/2 is shared with the cos kernel).
+    x - madd(v, p, madd(0.5 * z, y, -y))
 }
 
 /// fdlibm `__kernel_cos(x, y)` for `x + y` in `[−π/4, π/4]`: the same
-/// polynomial `z r(z) = z² p(z)`, evaluated in Estrin's scheme.
+/// polynomial `z r(z) = z² p(z)`, `p` evaluated in the nested Estrin scheme
+/// `(C1 + C2 z) + z² ((C3 + C4 z) + z² (C5 + C6 z))` (as short a critical
+/// path as the plain Estrin scheme, without its `z⁴`).
 #[inline(always)]
 fn kernel_cos(x: f64, y: f64) -> f64 {
     let z = x * x;
     let z2 = z * z;
-    let z4 = z2 * z2;
     let p = madd(
-        z4,
-        madd(z, C6, C5),
-        madd(z2, madd(z, C4, C3), madd(z, C2, C1)),
+        z2,
+        madd(z2, madd(z, C6, C5), madd(z, C4, C3)),
+        madd(z, C2, C1),
     );
     let hz = 0.5 * z;
     let w = 1.0 - hz;
@@ -106,15 +118,18 @@ pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let y1 = ((r0 - y0) - ww) - ew;
     let s = kernel_sin(y0, y1);
     let c = kernel_cos(y0, y1);
-    // Quadrant q: (sin, cos) of x = (s, c), (c, −s), (−s, −c), (−c, s);
-    // selected and signed with bit masks (no branches on the quadrant).
-    let swap = 0u64.wrapping_sub(q & 1);
-    let sign_a = ((q >> 1) & 1) << 63;
-    let sign_b = ((q.wrapping_add(1) >> 1) & 1) << 63;
-    let (sb, cb) = (s.to_bits(), c.to_bits());
-    let a = (sb & !swap) | (cb & swap);
-    let b = (cb & !swap) | (sb & swap);
-    (f64::from_bits(a ^ sign_a), f64::from_bits(b ^ sign_b))
+    // Quadrant q: (sin, cos) of x = (s, c), (c, −s), (−s, −c), (−c, s):
+    // a select on q's low bit (a blend in vector code, no branch) and the
+    // sign bits from bits 1 of q and of q + 1.
+    let odd = q & 1 != 0;
+    let sign_a = (q << 62) & (1 << 63);
+    let sign_b = (q.wrapping_add(1) << 62) & (1 << 63);
+    let a = if odd { c } else { s };
+    let b = if odd { s } else { c };
+    (
+        f64::from_bits(a.to_bits() ^ sign_a),
+        f64::from_bits(b.to_bits() ^ sign_b),
+    )
 }
 
 /// `(sin x, cos x)`, within 1 ulp.
