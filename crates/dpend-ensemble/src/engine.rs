@@ -223,15 +223,8 @@ fn rk4_scalar(p: &Pendulum, y: &[f64; 4], k1: &[f64; 4], hs: f64) -> [f64; 4] {
     let k2 = p.rhs(0.0, &ax(hs * 0.5, k1));
     let k3 = p.rhs(0.0, &ax(hs * 0.5, &k2));
     let k4 = p.rhs(0.0, &ax(hs, &k3));
-    let last = hs * (1.0 / 6.0);
-    std::array::from_fn(|j| {
-        let acc = madd(
-            1.0 / 3.0,
-            k3[j],
-            madd(1.0 / 3.0, k2[j], (1.0 / 6.0) * k1[j]),
-        );
-        madd(last, k4[j], madd(hs, acc, y[j]))
-    })
+    let h6 = hs / 6.0;
+    std::array::from_fn(|j| dpend_ode::rk4::increment(y[j], k1[j], k2[j], k3[j], k4[j], h6))
 }
 
 /// The working set of one tile: chunks of [`LANES`] lanes.

@@ -123,16 +123,12 @@ pub fn stage(c: &Coeffs, y: &State, a: f64, k: &State) -> State {
 /// The new state of an RK4 step of size `hs` from its four stages.
 #[inline(always)]
 pub fn rk4_combine(y: &State, k1: &State, k2: &State, k3: &State, k4: &State, hs: f64) -> State {
-    let last = hs * (1.0 / 6.0);
+    let h6 = hs / 6.0;
     let mut out = *y;
     for j in 0..4 {
         for i in 0..LANES {
-            let acc = madd(
-                1.0 / 3.0,
-                k3[j][i],
-                madd(1.0 / 3.0, k2[j][i], (1.0 / 6.0) * k1[j][i]),
-            );
-            out[j][i] = madd(last, k4[j][i], madd(hs, acc, out[j][i]));
+            out[j][i] =
+                dpend_ode::rk4::increment(out[j][i], k1[j][i], k2[j][i], k3[j][i], k4[j][i], h6);
         }
     }
     out

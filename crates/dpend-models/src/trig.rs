@@ -15,8 +15,8 @@
 //! rather than branches, and where the target has FMA the multiply-adds are
 //! fused. The same code is the inner loop of `dpend-ensemble`'s vector lanes,
 //! which are bound by the multiply/FMA pipes rather than by latency, so it
-//! also counts multiplies: 23 multiplies or FMAs per `(sin, cos)` pair
-//! (fdlibm's expressions take 26), a select and two sign flips for the
+//! also counts multiplies: 22 multiplies or FMAs per `(sin, cos)` pair
+//! (fdlibm's groupings in Estrin form take 24), a select and two sign flips for the
 //! quadrant. The result is within 1 ulp of the exact
 //! value (tested against the platform's libm on millions of arguments,
 //! including neighbours of multiples of π/2). Arguments beyond `2^19 π` (and

@@ -10,11 +10,25 @@
 //! Wanner, *Solving ODEs I*, Table II.1.2.
 
 use crate::{
+    arith::madd,
     error::{check_finite, OdeError},
     stats::Stats,
     stepper::{check_span, StepStatus, Stepper},
     system::{all_finite, axpy_n, System},
 };
+
+/// One component of the RK4 update, `y + h/6 (((2 (k2 + k3)) + k1) + k4)`,
+/// with `h6 = h / 6`: four additions (the doubling is exact) and one
+/// multiply-add, where the weights one by one take five multiplies or FMAs
+/// (what counts in `dpend-ensemble`'s vector lanes, which are bound by the
+/// multiply/FMA pipes and call this for every lane, so they stay bit for
+/// bit [`Rk4`]); `k4`, the last stage, enters last, so a single trajectory
+/// waits only one addition and the FMA for it.
+#[inline(always)]
+pub fn increment(y: f64, k1: f64, k2: f64, k3: f64, k4: f64, h6: f64) -> f64 {
+    let mid = k2 + k3;
+    madd(h6, ((mid + mid) + k1) + k4, y)
+}
 
 /// Fixed-step classical RK4 on `[t0, t_end]` (either direction).
 ///
@@ -117,12 +131,8 @@ impl<S: System<N>, const N: usize> Stepper<N> for Rk4<S, N> {
         let k2 = sys.rhs(t + 0.5 * hs, &axpy_n(y, hs, [0.5], [k1]));
         let k3 = sys.rhs(t + 0.5 * hs, &axpy_n(y, hs, [0.5], [&k2]));
         let k4 = sys.rhs(t + hs, &axpy_n(y, hs, [1.0], [&k3]));
-        let y_new = axpy_n(
-            y,
-            hs,
-            [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
-            [k1, &k2, &k3, &k4],
-        );
+        let h6 = hs / 6.0;
+        let y_new = std::array::from_fn(|i| increment(y[i], k1[i], k2[i], k3[i], k4[i], h6));
         let t_new = if last { self.t_end } else { t + hs };
         let f_new = sys.rhs(t_new, &y_new);
         self.stats.n_eval += 4;
