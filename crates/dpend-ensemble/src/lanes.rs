@@ -11,8 +11,8 @@
 //! bit for bit the scalar one (tested in `tests/lanes.rs`).
 //!
 //! The lane-wise `sin_cos` is `dpend_models::trig::sin_cos`'s reduced path
-//! (fdlibm kernels, Cody–Waite reduction, quadrant by bit masks), quoted
-//! operation for operation: within 1 ulp of libm for |x| <= 2^19 π
+//! (fdlibm kernels, Cody–Waite reduction, the quadrant by a select and sign
+//! bits), called lane by lane: within 1 ulp of libm for |x| <= 2^19 π
 //! ([`TRIG_LIMIT`]). Larger angles (a pendulum that has spun 10^5 turns)
 //! are handled by the caller with the scalar fallback.
 

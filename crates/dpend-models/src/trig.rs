@@ -11,16 +11,15 @@
 //! code is arranged for a short critical path: the reduced argument's main
 //! part is ready after one subtraction (the rounding errors go into the
 //! tail), the polynomials are evaluated in a nested Estrin scheme (in `z`
-//! and `z²`, no `z⁴`), the quadrant is applied with selects and sign bits
+//! and `z²`, no `z⁴`), the quadrant is applied with a select and sign bits
 //! rather than branches, and where the target has FMA the multiply-adds are
-//! fused. The same code is the inner loop of `dpend-ensemble`'s vector lanes,
-//! which are bound by the multiply/FMA pipes rather than by latency, so it
-//! also counts multiplies: 22 multiplies or FMAs per `(sin, cos)` pair
-//! (fdlibm's groupings in Estrin form take 24), a select and two sign flips for the
-//! quadrant. The result is within 1 ulp of the exact
-//! value (tested against the platform's libm on millions of arguments,
-//! including neighbours of multiples of π/2). Arguments beyond `2^19 π` (and
-//! NaN or infinities) fall back to `f64::sin_cos`.
+//! fused. The same code is the inner loop of `dpend-ensemble`'s vector
+//! lanes, which are bound by the multiply/FMA pipes rather than by latency,
+//! so it also counts multiplies: 22 multiplies or FMAs per `(sin, cos)`
+//! pair (fdlibm's groupings in Estrin form take 24). The result is within
+//! 1 ulp of the exact value (tested against the platform's libm on millions
+//! of arguments, including neighbours of multiples of π/2). Arguments
+//! beyond `2^19 π` (and NaN or infinities) fall back to `f64::sin_cos`.
 //!
 //! Measured against std's `sin_cos` (glibc) and the `libm` crate in
 //! `docs/performance.md` and the crate's benchmark `problem_s`.
