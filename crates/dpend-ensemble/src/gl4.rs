@@ -44,7 +44,7 @@ where
     F: Fn(usize, &[f64; 4]) -> [f64; 4],
 {
     let mut f = lanes::rhs(c, y);
-    if lanes::max_abs_angle(y) > TRIG_LIMIT {
+    if !lanes::angles_within(y, TRIG_LIMIT) {
         for l in 0..LANES {
             if y[0][l].abs() > TRIG_LIMIT || y[1][l].abs() > TRIG_LIMIT {
                 let yl = [y[0][l], y[1][l], y[2][l], y[3][l]];
@@ -56,6 +56,46 @@ where
         }
     }
     f
+}
+
+/// True when any lane's mask is set (not 0.0).
+#[inline(always)]
+fn any(m: &V) -> bool {
+    // Lane-wise compares and one mask test (a max-fold compiles to a chain
+    // of scalar NaN-aware maxima).
+    let mut set = [false; LANES];
+    for l in 0..LANES {
+        set[l] = m[l] != 0.0;
+    }
+    set.iter().fold(false, |a, &b| a | b)
+}
+
+/// `y + z`, lane by lane.
+#[inline(always)]
+fn add(y: &State, z: &State) -> State {
+    let mut out = *y;
+    for n in 0..4 {
+        for l in 0..LANES {
+            out[n][l] += z[n][l];
+        }
+    }
+    out
+}
+
+/// A stage's new increment `hs Σ_j a_j f_j`, summed as `dpend_ode::Gauss`
+/// does (from 0, in stage order).
+#[inline(always)]
+fn stage_increment(a: &[f64; 2], f: &[State; 2], hs: f64) -> State {
+    let mut out = [[0.0; LANES]; 4];
+    for n in 0..4 {
+        for l in 0..LANES {
+            let mut acc = 0.0;
+            acc += a[0] * f[0][n][l];
+            acc += a[1] * f[1][n][l];
+            out[n][l] = hs * acc;
+        }
+    }
+    out
 }
 
 /// The GL4 state of one chunk of lanes (all on the same time grid).
@@ -132,7 +172,7 @@ impl Gl4Chunk {
     ) where
         F: Fn(usize, &[f64; 4]) -> [f64; 4],
     {
-        let y = self.y;
+        let y = &self.y;
         // Starting approximation: the previous collocation polynomial at the
         // new nodes, Z_i = u(t + c_i hs) − u(t); on the first step c_i hs f0.
         let mut z = [[[0.0; LANES]; 4]; 2];
@@ -165,46 +205,33 @@ impl Gl4Chunk {
                 y_norm[l] = y_norm[l].max(y[n][l].abs());
             }
         }
-        let mut active = [false; LANES];
+        // The bookkeeping is in f64 masks (1.0 true, 0.0 false) and selects
+        // only, so that it compiles to vector compares and blends (bool
+        // arrays here had it scalarised, divisions included).
+        let mut active: V = [0.0; LANES];
         for l in 0..LANES {
-            active[l] = live[l] && !self.failed[l];
+            active[l] = if live[l] & !self.failed[l] { 1.0 } else { 0.0 };
         }
-        // 0.0 for the lanes still iterating, 1.0 for the frozen ones.
-        let mut keep: V = [0.0; LANES];
-        for l in 0..LANES {
-            keep[l] = if active[l] { 0.0 } else { 1.0 };
-        }
+        let mut failed: V = [0.0; LANES];
+        let mut iterations: V = [0.0; LANES];
         let mut delta_old: V = [f64::INFINITY; LANES];
         let mut k = 0u32;
-        while active.iter().any(|&a| a) {
+        while any(&active) {
             k += 1;
-            let mut f = [[[0.0; LANES]; 4]; 2];
-            for i in 0..2 {
-                let mut yi = y;
-                for n in 0..4 {
-                    for l in 0..LANES {
-                        yi[n][l] += z[i][n][l];
-                    }
-                }
-                f[i] = rhs_guarded(c, &yi, scalar);
-            }
+            let f = [
+                rhs_guarded(c, &add(y, &z[0]), scalar),
+                rhs_guarded(c, &add(y, &z[1]), scalar),
+            ];
+            let zn = [
+                stage_increment(&GL4.a[0], &f, hs),
+                stage_increment(&GL4.a[1], &f, hs),
+            ];
             let mut diff: V = [0.0; LANES];
             let mut z_norm: V = [0.0; LANES];
             // 0 where every new iterate is finite (x · 0 = ±0), NaN else: f64
-            // operations only, like the selects on `keep`, so that the
+            // operations only, like the selects on `active`, so that the
             // bookkeeping vectorises at full width.
             let mut bad: V = [0.0; LANES];
-            let mut zn = [[[0.0; LANES]; 4]; 2];
-            for i in 0..2 {
-                for n in 0..4 {
-                    for l in 0..LANES {
-                        let mut acc = 0.0;
-                        acc += GL4.a[i][0] * f[0][n][l];
-                        acc += GL4.a[i][1] * f[1][n][l];
-                        zn[i][n][l] = hs * acc;
-                    }
-                }
-            }
             for i in 0..2 {
                 for n in 0..4 {
                     for l in 0..LANES {
@@ -219,7 +246,7 @@ impl Gl4Chunk {
             for i in 0..2 {
                 for n in 0..4 {
                     for l in 0..LANES {
-                        z[i][n][l] = if keep[l] == 0.0 {
+                        z[i][n][l] = if active[l] != 0.0 {
                             zn[i][n][l]
                         } else {
                             z[i][n][l]
@@ -227,33 +254,28 @@ impl Gl4Chunk {
                     }
                 }
             }
-            let mut finite = [true; LANES];
-            for l in 0..LANES {
-                finite[l] = bad[l] == 0.0;
-            }
-            // The stopping test of every lane: the arithmetic in a loop of
-            // f64 only (so it vectorises), the bookkeeping after it.
-            let mut delta: V = [0.0; LANES];
-            let mut done = [false; LANES];
+            // The stopping test of every lane.
+            let last = if k >= MAX_ITERATIONS { 1.0 } else { 0.0 };
             for l in 0..LANES {
                 let q = diff[l] / z_norm[l];
-                delta[l] = if diff[l] == 0.0 { 0.0 } else { q };
+                let delta = if diff[l] == 0.0 { 0.0 } else { q };
                 let at_floor = diff[l] <= ROUND_OFF_FLOOR * y_norm[l].max(z_norm[l]);
-                done[l] = delta[l] <= CONVERGED || (delta[l] >= delta_old[l] && at_floor);
-            }
-            for l in 0..LANES {
-                let (delta, done) = (delta[l], done[l]);
-                let act = active[l];
-                self.iterations[l] += u64::from(act);
-                let fail = act && (!finite[l] || (!done && k >= MAX_ITERATIONS));
-                self.failed[l] |= fail;
-                delta_old[l] = if act && !done { delta } else { delta_old[l] };
-                active[l] = act && !done && !fail;
-                keep[l] = if active[l] { 0.0 } else { 1.0 };
+                // `&` and `|`, not `&&` and `||`: no branches in the loop.
+                let done = (delta <= CONVERGED) | ((delta >= delta_old[l]) & at_floor);
+                let act = active[l] != 0.0;
+                iterations[l] += active[l];
+                let fail = act & ((bad[l] != 0.0) | (!done & (last != 0.0)));
+                failed[l] = if fail { 1.0 } else { failed[l] };
+                delta_old[l] = if act & !done { delta } else { delta_old[l] };
+                active[l] = if act & !done & !fail { 1.0 } else { 0.0 };
             }
         }
+        for l in 0..LANES {
+            self.iterations[l] += iterations[l] as u64;
+            self.failed[l] |= failed[l] != 0.0;
+        }
         // y_{n+1} = y_n + Σ d_i Z_i with compensated summation.
-        let mut y_new = y;
+        let mut y_new = *y;
         let mut comp = self.comp;
         for n in 0..4 {
             for l in 0..LANES {
