@@ -172,6 +172,17 @@ impl Gl4Chunk {
     ) where
         F: Fn(usize, &[f64; 4]) -> [f64; 4],
     {
+        let mut it = self.begin(hs, live);
+        while it.running() {
+            it.iterate(self, c, hs, scalar);
+        }
+        self.finish(&it, t, t_new, live);
+    }
+
+    /// The start of a step: the starting approximation and the lanes that
+    /// iterate.
+    #[inline(always)]
+    fn begin(&self, hs: f64, live: &[bool; LANES]) -> Iteration {
         let y = &self.y;
         // Starting approximation: the previous collocation polynomial at the
         // new nodes, Z_i = u(t + c_i hs) − u(t); on the first step c_i hs f0.
@@ -212,68 +223,27 @@ impl Gl4Chunk {
         for l in 0..LANES {
             active[l] = if live[l] & !self.failed[l] { 1.0 } else { 0.0 };
         }
-        let mut failed: V = [0.0; LANES];
-        let mut iterations: V = [0.0; LANES];
-        let mut delta_old: V = [f64::INFINITY; LANES];
-        let mut k = 0u32;
-        while any(&active) {
-            k += 1;
-            let f = [
-                rhs_guarded(c, &add(y, &z[0]), scalar),
-                rhs_guarded(c, &add(y, &z[1]), scalar),
-            ];
-            let zn = [
-                stage_increment(&GL4.a[0], &f, hs),
-                stage_increment(&GL4.a[1], &f, hs),
-            ];
-            let mut diff: V = [0.0; LANES];
-            let mut z_norm: V = [0.0; LANES];
-            // 0 where every new iterate is finite (x · 0 = ±0), NaN else: f64
-            // operations only, like the selects on `active`, so that the
-            // bookkeeping vectorises at full width.
-            let mut bad: V = [0.0; LANES];
-            for i in 0..2 {
-                for n in 0..4 {
-                    for l in 0..LANES {
-                        let znew = zn[i][n][l];
-                        bad[l] += znew * 0.0;
-                        diff[l] = diff[l].max((znew - z[i][n][l]).abs());
-                        z_norm[l] = z_norm[l].max(znew.abs());
-                    }
-                }
-            }
-            // Frozen lanes keep their converged iterate.
-            for i in 0..2 {
-                for n in 0..4 {
-                    for l in 0..LANES {
-                        z[i][n][l] = if active[l] != 0.0 {
-                            zn[i][n][l]
-                        } else {
-                            z[i][n][l]
-                        };
-                    }
-                }
-            }
-            // The stopping test of every lane.
-            let last = if k >= MAX_ITERATIONS { 1.0 } else { 0.0 };
-            for l in 0..LANES {
-                let q = diff[l] / z_norm[l];
-                let delta = if diff[l] == 0.0 { 0.0 } else { q };
-                let at_floor = diff[l] <= ROUND_OFF_FLOOR * y_norm[l].max(z_norm[l]);
-                // `&` and `|`, not `&&` and `||`: no branches in the loop.
-                let done = (delta <= CONVERGED) | ((delta >= delta_old[l]) & at_floor);
-                let act = active[l] != 0.0;
-                iterations[l] += active[l];
-                let fail = act & ((bad[l] != 0.0) | (!done & (last != 0.0)));
-                failed[l] = if fail { 1.0 } else { failed[l] };
-                delta_old[l] = if act & !done { delta } else { delta_old[l] };
-                active[l] = if act & !done & !fail { 1.0 } else { 0.0 };
-            }
+        Iteration {
+            z,
+            y_norm,
+            active,
+            failed: [0.0; LANES],
+            iterations: [0.0; LANES],
+            delta_old: [f64::INFINITY; LANES],
+            k: 0,
         }
+    }
+
+    /// The end of a step: `y_{n+1} = y_n + Σ d_i Z_i` (compensated) in the
+    /// live lanes that did not fail.
+    #[inline(always)]
+    fn finish(&mut self, it: &Iteration, t: f64, t_new: f64, live: &[bool; LANES]) {
+        let z = &it.z;
         for l in 0..LANES {
-            self.iterations[l] += iterations[l] as u64;
-            self.failed[l] |= failed[l] != 0.0;
+            self.iterations[l] += it.iterations[l] as u64;
+            self.failed[l] |= it.failed[l] != 0.0;
         }
+        let y = &self.y;
         // y_{n+1} = y_n + Σ d_i Z_i with compensated summation.
         let mut y_new = *y;
         let mut comp = self.comp;
@@ -306,6 +276,160 @@ impl Gl4Chunk {
         self.comp = comp;
         self.poison();
     }
+}
+
+/// The fixed-point iteration of one step of a [`Gl4Chunk`] in progress
+/// (apart from the chunk, so that two chunks can iterate side by side: their
+/// iterations are independent dependency chains the core overlaps).
+struct Iteration {
+    /// The stage increments.
+    z: [State; 2],
+    /// Per lane, the largest |y| component (for the round-off floor).
+    y_norm: V,
+    /// 1.0 for the lanes still iterating.
+    active: V,
+    /// 1.0 for the lanes that failed in this step.
+    failed: V,
+    /// Iterations of every lane in this step.
+    iterations: V,
+    /// The last iteration's relative change, per lane.
+    delta_old: V,
+    /// Iterations so far (of the chunk: the most of any lane).
+    k: u32,
+}
+
+impl Iteration {
+    /// True while any lane iterates.
+    #[inline(always)]
+    fn running(&self) -> bool {
+        any(&self.active)
+    }
+
+    /// One fixed-point iteration `Z ← h A F(Z)` of the lanes still
+    /// iterating, and their stopping test.
+    #[inline(always)]
+    fn iterate<F>(&mut self, ch: &Gl4Chunk, c: &Coeffs, hs: f64, scalar: &F)
+    where
+        F: Fn(usize, &[f64; 4]) -> [f64; 4],
+    {
+        let (y, z) = (&ch.y, &mut self.z);
+        self.k += 1;
+        // The two stages' arguments and right-hand sides, written out
+        // (a loop over the stages compiled to gathers and shuffles).
+        let f = [
+            rhs_guarded(c, &add(y, &z[0]), scalar),
+            rhs_guarded(c, &add(y, &z[1]), scalar),
+        ];
+        let zn = [
+            stage_increment(&GL4.a[0], &f, hs),
+            stage_increment(&GL4.a[1], &f, hs),
+        ];
+        // Per lane, max |Z_new − Z| and max |Z_new| over the 8 components,
+        // and `bad`: 0 where every new iterate is finite (x · 0 = ±0), NaN
+        // else. Written out component by component: as a loop over the
+        // components (the lanes' loop unrolled inside it) it was vectorised
+        // across the components, with gathers. (The maxima and the sum of
+        // zeros do not depend on the order.)
+        let mut t = Track::default();
+        t.add(&zn[0][0], &z[0][0]);
+        t.add(&zn[0][1], &z[0][1]);
+        t.add(&zn[0][2], &z[0][2]);
+        t.add(&zn[0][3], &z[0][3]);
+        t.add(&zn[1][0], &z[1][0]);
+        t.add(&zn[1][1], &z[1][1]);
+        t.add(&zn[1][2], &z[1][2]);
+        t.add(&zn[1][3], &z[1][3]);
+        let Track { diff, z_norm, bad } = t;
+        // Frozen lanes keep their converged iterate (component by
+        // component, for the same reason).
+        let active = &mut self.active;
+        let take = |z: &mut V, zn: &V| {
+            for l in 0..LANES {
+                z[l] = if active[l] != 0.0 { zn[l] } else { z[l] };
+            }
+        };
+        take(&mut z[0][0], &zn[0][0]);
+        take(&mut z[0][1], &zn[0][1]);
+        take(&mut z[0][2], &zn[0][2]);
+        take(&mut z[0][3], &zn[0][3]);
+        take(&mut z[1][0], &zn[1][0]);
+        take(&mut z[1][1], &zn[1][1]);
+        take(&mut z[1][2], &zn[1][2]);
+        take(&mut z[1][3], &zn[1][3]);
+        // The stopping test of every lane.
+        let last = if self.k >= MAX_ITERATIONS { 1.0 } else { 0.0 };
+        for l in 0..LANES {
+            let q = diff[l] / z_norm[l];
+            let delta = if diff[l] == 0.0 { 0.0 } else { q };
+            let at_floor = diff[l] <= ROUND_OFF_FLOOR * self.y_norm[l].max(z_norm[l]);
+            // `&` and `|`, not `&&` and `||`: no branches in the loop.
+            let done = (delta <= CONVERGED) | ((delta >= self.delta_old[l]) & at_floor);
+            let act = active[l] != 0.0;
+            self.iterations[l] += active[l];
+            let fail = act & ((bad[l] != 0.0) | (!done & (last != 0.0)));
+            self.failed[l] = if fail { 1.0 } else { self.failed[l] };
+            self.delta_old[l] = if act & !done {
+                delta
+            } else {
+                self.delta_old[l]
+            };
+            active[l] = if act & !done & !fail { 1.0 } else { 0.0 };
+        }
+    }
+}
+
+/// The convergence measures of one iteration, lane by lane.
+#[derive(Default)]
+struct Track {
+    diff: V,
+    z_norm: V,
+    bad: V,
+}
+
+impl Track {
+    /// Take one component's new and old iterate into account.
+    #[inline(always)]
+    fn add(&mut self, znew: &V, zold: &V) {
+        for l in 0..LANES {
+            self.bad[l] += znew[l] * 0.0;
+            self.diff[l] = self.diff[l].max((znew[l] - zold[l]).abs());
+            self.z_norm[l] = self.z_norm[l].max(znew[l].abs());
+        }
+    }
+}
+
+/// One step of two chunks side by side (see [`Iteration`]): the same
+/// operations, lane for lane, as [`Gl4Chunk::step`] on each.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn step_pair<F, G>(
+    (a, b): (&mut Gl4Chunk, &mut Gl4Chunk),
+    (ca, cb): (&Coeffs, &Coeffs),
+    (la, lb): (&[bool; LANES], &[bool; LANES]),
+    (sa, sb): (&F, &G),
+    t: f64,
+    hs: f64,
+    t_new: f64,
+) where
+    F: Fn(usize, &[f64; 4]) -> [f64; 4],
+    G: Fn(usize, &[f64; 4]) -> [f64; 4],
+{
+    let mut ia = a.begin(hs, la);
+    let mut ib = b.begin(hs, lb);
+    loop {
+        let (ra, rb) = (ia.running(), ib.running());
+        if !(ra | rb) {
+            break;
+        }
+        if ra {
+            ia.iterate(a, ca, hs, sa);
+        }
+        if rb {
+            ib.iterate(b, cb, hs, sb);
+        }
+    }
+    a.finish(&ia, t, t_new, la);
+    b.finish(&ib, t, t_new, lb);
 }
 
 /// The lanes of a GL4 tile: chunks over `idx` (member indices), padded with
@@ -388,30 +512,27 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
     let mut steps = 0u64;
     while t != t_end {
         let (hs, t_new, last) = next_step(t, dt, t_end);
-        for ch in 0..nch {
-            let live = ls.live[ch];
-            if !live.iter().any(|&a| a) {
-                continue;
-            }
-            let who = ls.who[ch];
-            let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
-            let old = [ls.base[ch].y[0], ls.base[ch].y[1]];
-            ls.base[ch].step(&ls.c[ch], t, hs, t_new, &live, &scalar);
-            if *q == Quantity::FlipTime {
-                let y = &ls.base[ch].y;
-                for l in 0..LANES {
-                    if live[l] && (y[0][l].abs() > PI || y[1][l].abs() > PI) {
-                        let a = [y[0][l], y[1][l]];
-                        out[who[l]] = crossing(t, hs, [old[0][l], old[1][l]], a);
-                        ls.live[ch][l] = false;
-                    }
+        if let Some(d0) = twin_d0 {
+            // A chunk and its twin side by side.
+            for ch in 0..nch {
+                let live = ls.live[ch];
+                if !live.iter().any(|&a| a) {
+                    continue;
                 }
-            }
-            if let Some(d0) = twin_d0 {
-                let tw = &mut ls.twin[ch];
-                tw.step(&ls.c[ch], t, hs, t_new, &live, &scalar);
+                let who = ls.who[ch];
+                let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+                let (b, tw) = (&mut ls.base[ch], &mut ls.twin[ch]);
+                let c = &ls.c[ch];
+                step_pair(
+                    (b, tw),
+                    (c, c),
+                    (&live, &live),
+                    (&scalar, &scalar),
+                    t,
+                    hs,
+                    t_new,
+                );
                 if (steps + 1) % every as u64 == 0 || last {
-                    let b = &ls.base[ch];
                     for l in 0..LANES {
                         let mut d2 = 0.0;
                         for j in 0..4 {
@@ -427,6 +548,53 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
                         }
                     }
                 }
+            }
+        } else {
+            // Two chunks side by side (one where a pair has a chunk with
+            // no live lane, or at the end).
+            let mut ch = 0;
+            while ch < nch {
+                let next = ch + 1;
+                let run_a = ls.live[ch].iter().any(|&a| a);
+                let run_b = next < nch && ls.live[next].iter().any(|&a| a);
+                let old_a = [ls.base[ch].y[0], ls.base[ch].y[1]];
+                let old_b = if run_b {
+                    [ls.base[next].y[0], ls.base[next].y[1]]
+                } else {
+                    old_a
+                };
+                let (wa, la) = (ls.who[ch], ls.live[ch]);
+                let sa = |l: usize, y: &[f64; 4]| members[wa[l]].pendulum.rhs(0.0, y);
+                if run_a && run_b {
+                    let (wb, lb) = (ls.who[next], ls.live[next]);
+                    let sb = |l: usize, y: &[f64; 4]| members[wb[l]].pendulum.rhs(0.0, y);
+                    let (head, tail) = ls.base.split_at_mut(next);
+                    let pair = (&mut head[ch], &mut tail[0]);
+                    let coeffs = (&ls.c[ch], &ls.c[next]);
+                    step_pair(pair, coeffs, (&la, &lb), (&sa, &sb), t, hs, t_new);
+                } else if run_a {
+                    ls.base[ch].step(&ls.c[ch], t, hs, t_new, &la, &sa);
+                } else if run_b {
+                    let (wb, lb) = (ls.who[next], ls.live[next]);
+                    let sb = |l: usize, y: &[f64; 4]| members[wb[l]].pendulum.rhs(0.0, y);
+                    ls.base[next].step(&ls.c[next], t, hs, t_new, &lb, &sb);
+                }
+                if *q == Quantity::FlipTime {
+                    for (cx, old, ran) in [(ch, old_a, run_a), (next, old_b, run_b)] {
+                        if !ran {
+                            continue;
+                        }
+                        let (y, who) = (&ls.base[cx].y, ls.who[cx]);
+                        for l in 0..LANES {
+                            if ls.live[cx][l] && (y[0][l].abs() > PI || y[1][l].abs() > PI) {
+                                let a = [y[0][l], y[1][l]];
+                                out[who[l]] = crossing(t, hs, [old[0][l], old[1][l]], a);
+                                ls.live[cx][l] = false;
+                            }
+                        }
+                    }
+                }
+                ch += 2;
             }
         }
         steps += 1;
