@@ -63,8 +63,10 @@ fn run_all(q: Quantity, ms: &[Member], opts: &Options) -> Vec<f64> {
 /// test), for chaotic starts too and a step that does not divide the span.
 #[test]
 fn gl4_lanes_equal_gauss_bit_for_bit() {
-    let ms = members(203, 11, PI);
-    for (dt, t_end) in [(0.013, 3.0), (0.01, 2.0)] {
+    // 203 starts: tiles of 16 and 10 chunks (stepped two by two); 35: one
+    // tile of 5 chunks (the last one stepped alone).
+    for (n, dt, t_end) in [(203, 0.013, 3.0), (203, 0.01, 2.0), (35, 0.01, 2.0)] {
+        let ms = members(n, 11, PI);
         let opts = Options::gl4(dt, t_end);
         let y = run_all(Quantity::FinalState, &ms, &opts);
         let w = run_all(Quantity::Work, &ms, &opts);
