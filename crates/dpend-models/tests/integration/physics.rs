@@ -30,31 +30,63 @@ fn max_drift(p: &Pendulum, y0: [f64; 4], t_end: f64, tol: f64) -> f64 {
     worst
 }
 
-/// Energy drift of Dormand–Prince 5(4) on a chaotic start (problem S, t = 100).
+/// Energy drift of Dormand–Prince 5(4) on chaotic starts (problem S's and
+/// eight neighbours, t = 100).
 ///
 /// The drift is systematic (the method's truncation error, not round-off) and
-/// proportional to the tolerance: measured 6.3e-10 at rtol = atol = 1e-12 and
-/// 6.1e-11 at 1e-13. Every 5(4) pair among the peers lands in the same place
-/// at 1e-12 (Boost.Odeint dopri5 3.7e-10, SciPy RK45 8.8e-10, ode_solvers
-/// 6.1e-10; shared/peers/results.md): the bar of 1e-10 at 1e-12 is
-/// met by Dormand–Prince at 1e-13, and at 1e-12 by DOP853 (next test).
+/// proportional to the tolerance, but its value for one start is a chaotic
+/// draw: any ulp-level change of the arithmetic moves it by tens of percent.
+/// Over these nine starts (measured): 6.5e-11 to 1.0e-10 (median 7.9e-11) at
+/// rtol = atol = 1e-13, 5.6e-10 to 1.0e-9 (median 8.1e-10) at 1e-12, a ratio
+/// of 7 to 14. So the bars are on the median and the maximum over the
+/// starts, with room for such draws. Every 5(4) pair among the peers lands
+/// in the same place at 1e-12 (Boost.Odeint dopri5 3.7e-10, SciPy RK45
+/// 8.8e-10, ode_solvers 6.1e-10; shared/peers/results.md): the bar
+/// of 1e-10 at 1e-12 is met by Dormand–Prince at 1e-13, and at 1e-12 by
+/// DOP853 (next test).
 #[test]
 fn energy_drift_chaotic_start() {
     let p = unit();
-    let y0 = [2.0, 2.5, 0.0, 0.0];
-    let d13 = max_drift(&p, y0, 100.0, 1e-13);
-    assert!(d13 < 1e-10, "drift {d13:e} at 1e-13");
-    let d12 = max_drift(&p, y0, 100.0, 1e-12);
-    assert!(d12 < 1e-9, "drift {d12:e} at 1e-12");
-    let d10 = max_drift(&p, y0, 100.0, 1e-10);
-    let d8 = max_drift(&p, y0, 100.0, 1e-8);
-    assert!(
-        d13 < d12 && d12 < d10 && d10 < d8,
-        "{d13:e} {d12:e} {d10:e} {d8:e}"
-    );
+    let starts = [
+        (2.0, 2.5),
+        (2.05, 2.45),
+        (1.95, 2.55),
+        (2.1, 2.4),
+        (1.9, 2.6),
+        (2.0, 2.6),
+        (2.1, 2.5),
+        (1.9, 2.4),
+        (2.2, 2.3),
+    ];
+    let median = |mut v: Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (mut d13s, mut d12s, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
+    for (a, b) in starts {
+        let y0 = [a, b, 0.0, 0.0];
+        let d13 = max_drift(&p, y0, 100.0, 1e-13);
+        let d12 = max_drift(&p, y0, 100.0, 1e-12);
+        let d10 = max_drift(&p, y0, 100.0, 1e-10);
+        let d8 = max_drift(&p, y0, 100.0, 1e-8);
+        // Smaller with the tolerance, start by start (by factors of ~10).
+        assert!(
+            d13 < d12 && d12 < d10 && d10 < d8,
+            "({a}, {b}): {d13:e} {d12:e} {d10:e} {d8:e}"
+        );
+        d13s.push(d13);
+        d12s.push(d12);
+        ratios.push(d12 / d13);
+    }
+    let max = |v: &[f64]| v.iter().fold(0.0f64, |m, &x| m.max(x));
+    assert!(max(&d13s) < 2e-10, "drift at 1e-13: {d13s:?}");
+    assert!(max(&d12s) < 2e-9, "drift at 1e-12: {d12s:?}");
+    let (m13, m12) = (median(d13s.clone()), median(d12s.clone()));
+    assert!(m13 < 1.2e-10, "median drift at 1e-13 {m13:e}");
+    assert!(m12 < 1.5e-9, "median drift at 1e-12 {m12:e}");
     // Proportional to the tolerance at tight tolerances.
-    let ratio = d12 / d13;
-    assert!(ratio > 5.0 && ratio < 20.0, "ratio {ratio}");
+    let ratio = median(ratios);
+    assert!(ratio > 5.0 && ratio < 20.0, "median ratio {ratio}");
     // The same for a general rigid pendulum with unequal links.
     let r = Pendulum::rigid(
         Link {
