@@ -20,8 +20,7 @@
 //! bits.
 
 use crate::engine::{coefficients, set_coefficients, Member, Quantity};
-use crate::gl4::rhs_guarded;
-use crate::lanes::{Coeffs, State, LANES, V};
+use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_models::Pendulum;
 use dpend_ode::arith::madd;
 use dpend_ode::dopri5::tableau::*;

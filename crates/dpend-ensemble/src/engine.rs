@@ -303,7 +303,7 @@ impl Tile {
     #[inline(always)]
     fn rhs_guarded(&self, members: &[Member], ch: usize, y: &State) -> State {
         let who = &self.who[ch * LANES..(ch + 1) * LANES];
-        crate::gl4::rhs_guarded(&self.c[ch], y, &|l, yl: &[f64; 4]| {
+        lanes::rhs_guarded(&self.c[ch], y, &|l, yl: &[f64; 4]| {
             members[who[l]].pendulum.rhs(0.0, yl)
         })
     }
@@ -321,7 +321,7 @@ impl Tile {
         // chunks are independent, so consecutive iterations of a pass
         // overlap in the out-of-order core (one chunk's whole step is a
         // dependency chain of four right-hand sides, longer than the core's
-        // window); each lane still performs `rk4_step`'s operations.
+        // window); each lane still performs `Rk4::step`'s operations.
         let nch = self.chunks();
         let half = hs * 0.5;
         for ch in 0..nch {
@@ -577,81 +577,76 @@ pub fn crossing(t: f64, hs: f64, old: [f64; 2], new: [f64; 2]) -> f64 {
     best
 }
 
-/// The cubic Hermite interpolant of a step of size `h` from `(ya, fa)` to
-/// `(yb, fb)` (states and their derivatives) at `s` in [0, 1], and its
-/// derivative with respect to `s`, for component `j`.
-#[inline]
-fn hermite_j(
-    ya: &[f64; 4],
-    fa: &[f64; 4],
-    yb: &[f64; 4],
-    fb: &[f64; 4],
+/// One RK4 step's cubic Hermite interpolant: the states `ya`, `yb` and
+/// their derivatives `fa`, `fb` at both ends of a step of size `h`.
+struct HermiteStep {
+    ya: [f64; 4],
+    fa: [f64; 4],
+    yb: [f64; 4],
+    fb: [f64; 4],
     h: f64,
-    j: usize,
-    s: f64,
-) -> (f64, f64) {
-    let s2 = s * s;
-    let s3 = s2 * s;
-    let (h00, h10, h01, h11) = (
-        2.0 * s3 - 3.0 * s2 + 1.0,
-        s3 - 2.0 * s2 + s,
-        3.0 * s2 - 2.0 * s3,
-        s3 - s2,
-    );
-    let (d00, d10, d01, d11) = (
-        6.0 * s2 - 6.0 * s,
-        3.0 * s2 - 4.0 * s + 1.0,
-        6.0 * s - 6.0 * s2,
-        3.0 * s2 - 2.0 * s,
-    );
-    (
-        h00 * ya[j] + h10 * h * fa[j] + h01 * yb[j] + h11 * h * fb[j],
-        d00 * ya[j] + d10 * h * fa[j] + d01 * yb[j] + d11 * h * fb[j],
-    )
 }
 
-/// Where in the step component `j` of the Hermite interpolant passes
-/// `level`, given that `ya[j] − level` and `yb[j] − level` have opposite signs
-/// (or the latter is zero): Newton from the linear guess, kept inside the
-/// shrinking bracket by bisection. Returns `s` in [0, 1].
-fn locate(
-    ya: &[f64; 4],
-    fa: &[f64; 4],
-    yb: &[f64; 4],
-    fb: &[f64; 4],
-    h: f64,
-    j: usize,
-    level: f64,
-) -> f64 {
-    let (ga, gb) = (ya[j] - level, yb[j] - level);
-    let (mut lo, mut hi) = (0.0f64, 1.0f64);
-    let mut s = if ga != gb {
-        (ga / (ga - gb)).clamp(0.0, 1.0)
-    } else {
-        1.0
-    };
-    for _ in 0..60 {
-        let (v, d) = hermite_j(ya, fa, yb, fb, h, j, s);
-        let g = v - level;
-        if g == 0.0 {
-            break;
-        }
-        if (g < 0.0) == (ga < 0.0) {
-            lo = s;
-        } else {
-            hi = s;
-        }
-        let mut next = s - g / d;
-        if !(next > lo && next < hi) {
-            next = 0.5 * (lo + hi);
-        }
-        let done = (next - s).abs() <= 1e-15 || hi - lo <= 1e-15;
-        s = next;
-        if done {
-            break;
-        }
+impl HermiteStep {
+    /// Component `j` at `s` in [0, 1], and its derivative with respect to `s`.
+    #[inline]
+    fn at(&self, j: usize, s: f64) -> (f64, f64) {
+        let Self { ya, fa, yb, fb, h } = self;
+        let s2 = s * s;
+        let s3 = s2 * s;
+        let (h00, h10, h01, h11) = (
+            2.0 * s3 - 3.0 * s2 + 1.0,
+            s3 - 2.0 * s2 + s,
+            3.0 * s2 - 2.0 * s3,
+            s3 - s2,
+        );
+        let (d00, d10, d01, d11) = (
+            6.0 * s2 - 6.0 * s,
+            3.0 * s2 - 4.0 * s + 1.0,
+            6.0 * s - 6.0 * s2,
+            3.0 * s2 - 2.0 * s,
+        );
+        (
+            h00 * ya[j] + h10 * h * fa[j] + h01 * yb[j] + h11 * h * fb[j],
+            d00 * ya[j] + d10 * h * fa[j] + d01 * yb[j] + d11 * h * fb[j],
+        )
     }
-    s
+
+    /// Where in the step component `j` passes `level`, given that
+    /// `ya[j] − level` and `yb[j] − level` have opposite signs (or the
+    /// latter is zero): Newton from the linear guess, kept inside the
+    /// shrinking bracket by bisection. Returns `s` in [0, 1].
+    fn locate(&self, j: usize, level: f64) -> f64 {
+        let (ga, gb) = (self.ya[j] - level, self.yb[j] - level);
+        let (mut lo, mut hi) = (0.0f64, 1.0f64);
+        let mut s = if ga != gb {
+            (ga / (ga - gb)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        for _ in 0..60 {
+            let (v, d) = self.at(j, s);
+            let g = v - level;
+            if g == 0.0 {
+                break;
+            }
+            if (g < 0.0) == (ga < 0.0) {
+                lo = s;
+            } else {
+                hi = s;
+            }
+            let mut next = s - g / d;
+            if !(next > lo && next < hi) {
+                next = 0.5 * (lo + hi);
+            }
+            let done = (next - s).abs() <= 1e-15 || hi - lo <= 1e-15;
+            s = next;
+            if done {
+                break;
+            }
+        }
+        s
+    }
 }
 
 /// The value of projected coordinate `c` at canonical state `y`.
@@ -762,12 +757,15 @@ fn poincare_tile(
                     } else {
                         v
                     };
-                    let ya: [f64; 4] = std::array::from_fn(|c| get(&y_old, slot, c));
-                    let fa: [f64; 4] = std::array::from_fn(|c| get(&k1_old, slot, c));
-                    let fb: [f64; 4] = std::array::from_fn(|c| get(&tile.k1, slot, c));
-                    let s = locate(&ya, &fa, &yb, &fb, hs, j, level);
-                    let yc: [f64; 4] =
-                        std::array::from_fn(|c| hermite_j(&ya, &fa, &yb, &fb, hs, c, s).0);
+                    let step = HermiteStep {
+                        ya: std::array::from_fn(|c| get(&y_old, slot, c)),
+                        fa: std::array::from_fn(|c| get(&k1_old, slot, c)),
+                        yb,
+                        fb: std::array::from_fn(|c| get(&tile.k1, slot, c)),
+                        h: hs,
+                    };
+                    let s = step.locate(j, level);
+                    let yc: [f64; 4] = std::array::from_fn(|c| step.at(c, s).0);
                     let p = &members[m].pendulum;
                     let o = &mut out[m * w + 2 * count[m]..m * w + 2 * count[m] + 2];
                     o[0] = coord_value(p, sec.projection[0], &yc, sec.wrap_projection);

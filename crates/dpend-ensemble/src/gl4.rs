@@ -23,7 +23,7 @@
 //! and it takes no further part.
 
 use crate::engine::{coefficients, crossing, next_step, set_coefficients, Member, Quantity};
-use crate::lanes::{self, Coeffs, State, LANES, TRIG_LIMIT, V};
+use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_ode::gauss::tableau::{lagrange, GL4};
 use dpend_ode::System;
 use std::f64::consts::PI;
@@ -34,29 +34,6 @@ pub const MAX_ITERATIONS: u32 = dpend_ode::gauss::DEFAULT_MAX_ITERATIONS;
 const CONVERGED: f64 = f64::EPSILON;
 /// `dpend_ode::gauss`'s round-off floor, relative to the state's size.
 const ROUND_OFF_FLOOR: f64 = 1000.0 * f64::EPSILON;
-
-/// The right-hand side of every lane, with `scalar(lane, y)` (the model's own
-/// `Pendulum::rhs`) for any lane whose angles are beyond the lane
-/// `sin_cos`'s range. Bit for bit `Pendulum::rhs` in every lane.
-#[inline(always)]
-pub fn rhs_guarded<F>(c: &Coeffs, y: &State, scalar: &F) -> State
-where
-    F: Fn(usize, &[f64; 4]) -> [f64; 4],
-{
-    let mut f = lanes::rhs(c, y);
-    if !lanes::angles_within(y, TRIG_LIMIT) {
-        for l in 0..LANES {
-            if y[0][l].abs() > TRIG_LIMIT || y[1][l].abs() > TRIG_LIMIT {
-                let yl = [y[0][l], y[1][l], y[2][l], y[3][l]];
-                let fl = scalar(l, &yl);
-                for j in 0..4 {
-                    f[j][l] = fl[j];
-                }
-            }
-        }
-    }
-    f
-}
 
 /// True when any lane's mask is set (not 0.0).
 #[inline(always)]
@@ -512,6 +489,11 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
     let mut steps = 0u64;
     while t != t_end {
         let (hs, t_new, last) = next_step(t, dt, t_end);
+        // The scalar fallback of chunk `cx`: its members' own models.
+        let scalar_of = |cx: usize| {
+            let who = ls.who[cx];
+            move |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y)
+        };
         if let Some(d0) = twin_d0 {
             // A chunk and its twin side by side.
             for ch in 0..nch {
@@ -519,19 +501,11 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
                 if !live.iter().any(|&a| a) {
                     continue;
                 }
-                let who = ls.who[ch];
-                let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+                let scalar = scalar_of(ch);
                 let (b, tw) = (&mut ls.base[ch], &mut ls.twin[ch]);
                 let c = &ls.c[ch];
-                step_pair(
-                    (b, tw),
-                    (c, c),
-                    (&live, &live),
-                    (&scalar, &scalar),
-                    t,
-                    hs,
-                    t_new,
-                );
+                let pair = (&scalar, &scalar);
+                step_pair((b, tw), (c, c), (&live, &live), pair, t, hs, t_new);
                 if (steps + 1) % every as u64 == 0 || last {
                     for l in 0..LANES {
                         let mut d2 = 0.0;
@@ -550,40 +524,38 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
                 }
             }
         } else {
-            // Two chunks side by side (one where a pair has a chunk with
-            // no live lane, or at the end).
+            // Two chunks side by side (the last one alone when their number
+            // is odd). A chunk with no live lane left takes no iteration and
+            // keeps its state, so it may be paired like any other.
             let mut ch = 0;
             while ch < nch {
-                let next = ch + 1;
-                let run_a = ls.live[ch].iter().any(|&a| a);
-                let run_b = next < nch && ls.live[next].iter().any(|&a| a);
-                let old_a = [ls.base[ch].y[0], ls.base[ch].y[1]];
-                let old_b = if run_b {
-                    [ls.base[next].y[0], ls.base[next].y[1]]
+                let end = (ch + 2).min(nch);
+                if !(ch..end).any(|cx| ls.live[cx].iter().any(|&a| a)) {
+                    ch = end;
+                    continue;
+                }
+                let mut old = [[[0.0; LANES]; 2]; 2];
+                for (o, cx) in old.iter_mut().zip(ch..end) {
+                    *o = [ls.base[cx].y[0], ls.base[cx].y[1]];
+                }
+                if end - ch == 2 {
+                    let (la, lb) = (ls.live[ch], ls.live[ch + 1]);
+                    let (head, tail) = ls.base.split_at_mut(ch + 1);
+                    step_pair(
+                        (&mut head[ch], &mut tail[0]),
+                        (&ls.c[ch], &ls.c[ch + 1]),
+                        (&la, &lb),
+                        (&scalar_of(ch), &scalar_of(ch + 1)),
+                        t,
+                        hs,
+                        t_new,
+                    );
                 } else {
-                    old_a
-                };
-                let (wa, la) = (ls.who[ch], ls.live[ch]);
-                let sa = |l: usize, y: &[f64; 4]| members[wa[l]].pendulum.rhs(0.0, y);
-                if run_a && run_b {
-                    let (wb, lb) = (ls.who[next], ls.live[next]);
-                    let sb = |l: usize, y: &[f64; 4]| members[wb[l]].pendulum.rhs(0.0, y);
-                    let (head, tail) = ls.base.split_at_mut(next);
-                    let pair = (&mut head[ch], &mut tail[0]);
-                    let coeffs = (&ls.c[ch], &ls.c[next]);
-                    step_pair(pair, coeffs, (&la, &lb), (&sa, &sb), t, hs, t_new);
-                } else if run_a {
-                    ls.base[ch].step(&ls.c[ch], t, hs, t_new, &la, &sa);
-                } else if run_b {
-                    let (wb, lb) = (ls.who[next], ls.live[next]);
-                    let sb = |l: usize, y: &[f64; 4]| members[wb[l]].pendulum.rhs(0.0, y);
-                    ls.base[next].step(&ls.c[next], t, hs, t_new, &lb, &sb);
+                    let la = ls.live[ch];
+                    ls.base[ch].step(&ls.c[ch], t, hs, t_new, &la, &scalar_of(ch));
                 }
                 if *q == Quantity::FlipTime {
-                    for (cx, old, ran) in [(ch, old_a, run_a), (next, old_b, run_b)] {
-                        if !ran {
-                            continue;
-                        }
+                    for (cx, old) in (ch..end).zip(&old) {
                         let (y, who) = (&ls.base[cx].y, ls.who[cx]);
                         for l in 0..LANES {
                             if ls.live[cx][l] && (y[0][l].abs() > PI || y[1][l].abs() > PI) {
@@ -594,7 +566,7 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
                         }
                     }
                 }
-                ch += 2;
+                ch = end;
             }
         }
         steps += 1;

@@ -91,6 +91,29 @@ pub fn rhs(c: &Coeffs, y: &State) -> State {
     out
 }
 
+/// The right-hand side of every lane, with `scalar(lane, y)` (the model's own
+/// `Pendulum::rhs`) for any lane whose angles are beyond the lane
+/// `sin_cos`'s range. Bit for bit `Pendulum::rhs` in every lane.
+#[inline(always)]
+pub fn rhs_guarded<F>(c: &Coeffs, y: &State, scalar: &F) -> State
+where
+    F: Fn(usize, &[f64; 4]) -> [f64; 4],
+{
+    let mut f = rhs(c, y);
+    if !angles_within(y, TRIG_LIMIT) {
+        for l in 0..LANES {
+            if y[0][l].abs() > TRIG_LIMIT || y[1][l].abs() > TRIG_LIMIT {
+                let yl = [y[0][l], y[1][l], y[2][l], y[3][l]];
+                let fl = scalar(l, &yl);
+                for j in 0..4 {
+                    f[j][l] = fl[j];
+                }
+            }
+        }
+    }
+    f
+}
+
 /// `y + a k`, lane by lane (`axpy_n` with one stage).
 #[inline(always)]
 fn axpy(y: &State, a: f64, k: &State) -> State {
@@ -101,17 +124,6 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
         }
     }
     out
-}
-
-/// One classical RK4 step of size `hs` from `y` with first stage `k1`
-/// (= `rhs(y)`): the operations of `dpend_ode::Rk4::step`.
-#[inline(always)]
-pub fn rk4_step(c: &Coeffs, y: &State, k1: &State, hs: f64) -> State {
-    let half = hs * 0.5;
-    let k2 = stage(c, y, half, k1);
-    let k3 = stage(c, y, half, &k2);
-    let k4 = stage(c, y, hs, &k3);
-    rk4_combine(y, k1, &k2, &k3, &k4, hs)
 }
 
 /// The stage `rhs(y + a k)` of an RK4 step (`a` = `hs / 2` or `hs`).
@@ -135,8 +147,8 @@ pub fn rk4_combine(y: &State, k1: &State, k2: &State, k3: &State, k4: &State, hs
 }
 
 /// True when no lane has |θ1| or |θ2| above `limit` (NaN counts as within:
-/// it stays NaN on either path). Lane-wise compares and one mask test,
-/// cheaper than [`max_abs_angle`]'s reduction.
+/// it stays NaN on either path). Lane-wise compares and one mask test (a
+/// max-fold over the lanes compiles to a chain of scalar maxima).
 #[inline(always)]
 pub fn angles_within(y: &State, limit: f64) -> bool {
     let mut out = [false; LANES];
@@ -144,14 +156,4 @@ pub fn angles_within(y: &State, limit: f64) -> bool {
         out[i] = (y[0][i].abs() > limit) | (y[1][i].abs() > limit);
     }
     !out.iter().fold(false, |a, &b| a | b)
-}
-
-/// The largest |θ1|, |θ2| over the lanes (a vectorised reduction).
-#[inline(always)]
-pub fn max_abs_angle(y: &State) -> f64 {
-    let mut m = [0.0f64; LANES];
-    for i in 0..LANES {
-        m[i] = y[0][i].abs().max(y[1][i].abs());
-    }
-    m.iter().fold(0.0, |a, &b| a.max(b))
 }
