@@ -166,6 +166,16 @@ fn shard(text: &str, rows: usize) -> Result<(usize, usize), UsageError> {
     Ok((k - 1, n))
 }
 
+/// Write `meta` as the side file of `output` and move both the NPY written
+/// through `npy` and the side file into place.
+fn commit_with_side(npy: Staged, output: &Path, meta: &Value) -> anyhow::Result<()> {
+    let side = Staged::new(&side_file(output))?;
+    side.file()
+        .write_all((serde_json::to_string_pretty(meta)? + "\n").as_bytes())?;
+    npy.commit()?;
+    side.commit()
+}
+
 /// The JSON side file of `npy`: `FILE.npy` → `FILE.json`.
 pub fn side_file(npy: &Path) -> PathBuf {
     npy.with_extension("json")
@@ -605,11 +615,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         }
     }
     drop(out);
-    let side = Staged::new(&side_file(&args.output))?;
-    side.file()
-        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
-    npy.commit()?;
-    side.commit()?;
+    commit_with_side(npy, &args.output, &meta)?;
     if let (
         Some(png),
         Quantity::Poincare {
@@ -844,10 +850,6 @@ pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
         o.insert("merged_from".into(), json!(args.parts.len()));
     }
     drop(out);
-    let side = Staged::new(&side_file(&args.output))?;
-    side.file()
-        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
-    npy.commit()?;
-    side.commit()?;
+    commit_with_side(npy, &args.output, &meta)?;
     Ok(())
 }

@@ -20,6 +20,12 @@ fn values(path: &Path) -> Vec<f64> {
         .collect()
 }
 
+/// Run `dpend ARGS`, expect a usage error (exit code 2), return its stderr.
+fn usage_error(args: &[&str]) -> String {
+    let out = dpend().args(args).assert().code(2).get_output().clone();
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
 fn map_cmd(dir: &Path, kind: &str, extra: &[&str], out: &str) {
     let mut args = vec!["map", kind];
     args.extend_from_slice(extra);
@@ -343,8 +349,7 @@ fn bad_method_flags_name_the_flag() {
         let mut args = axes.to_vec();
         args.extend_from_slice(&extra);
         args.extend_from_slice(&["--output", o]);
-        let out = dpend().args(&args).assert().code(2).get_output().clone();
-        let err = String::from_utf8_lossy(&out.stderr);
+        let err = usage_error(&args);
         assert!(err.contains(want), "{extra:?}: {err}");
     }
 }
@@ -672,78 +677,34 @@ fn bad_poincare_map_flags_are_usage_errors() {
         ),
         (vec!["--energy", "-10", "--theta1", "0.5"], "do not apply"),
     ] {
-        let out = dpend()
-            .args(base)
-            .args(&extra)
-            .args(["--output", o])
-            .assert()
-            .code(2)
-            .get_output()
-            .stderr
-            .clone();
-        let err = String::from_utf8_lossy(&out);
+        let mut args = base.to_vec();
+        args.extend_from_slice(&extra);
+        args.extend_from_slice(&["--output", o]);
+        let err = usage_error(&args);
         assert!(err.contains(says), "{extra:?}: {err}");
         assert!(!Path::new(o).exists(), "{extra:?} wrote {o}");
     }
-    let bad_axes = [
-        "map",
-        "poincare",
-        "--x",
-        "theta2=-1:1:3",
-        "--y",
-        "omega1=-1:1:3",
-        "--energy",
-        "-10",
-        "--output",
-        o,
-    ];
-    let out = dpend()
-        .args(bad_axes)
-        .assert()
-        .code(2)
-        .get_output()
-        .stderr
-        .clone();
-    assert!(String::from_utf8_lossy(&out).contains("--x and --y must be theta1 and omega1"));
-    let far = [
-        "map",
-        "poincare",
-        "--x",
-        "theta1=2:3:3",
-        "--y",
-        "omega1=-1:1:3",
-        "--energy",
-        "-15",
-        "--output",
-        o,
-    ];
-    let out = dpend()
-        .args(far)
-        .assert()
-        .code(2)
-        .get_output()
-        .stderr
-        .clone();
-    assert!(String::from_utf8_lossy(&out).contains("no seed of the grid can have `energy` = -15 J"));
-    let flip = [
-        "map",
-        "flip",
-        "--x",
-        "theta1=-1:1:3",
-        "--y",
-        "theta2=-1:1:3",
-        "--energy",
-        "-10",
-        "--output",
-        o,
-    ];
-    let out = dpend()
-        .args(flip)
-        .assert()
-        .code(2)
-        .get_output()
-        .stderr
-        .clone();
-    assert!(String::from_utf8_lossy(&out).contains("--energy applies to `dpend map poincare` only"));
-    assert!(!Path::new(o).exists());
+    // Axes, energies and kinds that do not fit together.
+    for (args, says) in [
+        (
+            ["poincare", "theta2=-1:1:3", "omega1=-1:1:3", "-10"],
+            "--x and --y must be theta1 and omega1",
+        ),
+        (
+            ["poincare", "theta1=2:3:3", "omega1=-1:1:3", "-15"],
+            "no seed of the grid can have `energy` = -15 J",
+        ),
+        (
+            ["flip", "theta1=-1:1:3", "theta2=-1:1:3", "-10"],
+            "--energy applies to `dpend map poincare` only",
+        ),
+    ] {
+        let [kind, x, y, energy] = args;
+        let args = [
+            "map", kind, "--x", x, "--y", y, "--energy", energy, "--output", o,
+        ];
+        let err = usage_error(&args);
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!Path::new(o).exists(), "{args:?} wrote {o}");
+    }
 }
