@@ -26,6 +26,20 @@ fn usage_error(args: &[&str]) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
 }
 
+/// A PNG file's size and how many distinct RGB colours it has.
+fn png_size_and_colours(path: &Path) -> ((u32, u32), usize) {
+    let dec = png::Decoder::new(std::fs::File::open(path).unwrap());
+    let mut r = dec.read_info().unwrap();
+    let mut buf = vec![0; r.output_buffer_size()];
+    let info = r.next_frame(&mut buf).unwrap();
+    let ch = info.color_type.samples();
+    let mut colours = std::collections::HashSet::new();
+    for p in buf[..info.buffer_size()].chunks_exact(ch) {
+        colours.insert([p[0], p[1], p[2]]);
+    }
+    ((info.width, info.height), colours.len())
+}
+
 fn map_cmd(dir: &Path, kind: &str, extra: &[&str], out: &str) {
     let mut args = vec!["map", kind];
     args.extend_from_slice(extra);
@@ -499,17 +513,9 @@ fn map_png_picture() {
         .assert()
         .success();
     assert_eq!(values(&npy).len(), 1200);
-    let dec = png::Decoder::new(std::fs::File::open(&png).unwrap());
-    let mut r = dec.read_info().unwrap();
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), (760, 640));
-    let ch = info.color_type.samples();
-    let mut colours = std::collections::HashSet::new();
-    for p in buf[..info.buffer_size()].chunks_exact(ch) {
-        colours.insert([p[0], p[1], p[2]]);
-    }
-    assert!(colours.len() > 50, "{} colours", colours.len());
+    let (size, colours) = png_size_and_colours(&png);
+    assert_eq!(size, (760, 640));
+    assert!(colours > 50, "{colours} colours");
     let bad = dir.path().join("final.npy");
     dpend()
         .args([
@@ -598,17 +604,9 @@ fn poincare_map_npy_json_png() {
     assert_eq!(meta["full_shape"], serde_json::json!([5, 6, 30, 2]));
     assert_eq!(meta["t_end"], 200.0);
     assert_eq!(meta["step"], 0.01);
-    let dec = png::Decoder::new(std::fs::File::open(&png).unwrap());
-    let mut r = dec.read_info().unwrap();
-    let mut buf = vec![0; r.output_buffer_size()];
-    let info = r.next_frame(&mut buf).unwrap();
-    assert_eq!((info.width, info.height), (800, 700));
-    let ch = info.color_type.samples();
-    let mut colours = std::collections::HashSet::new();
-    for p in buf[..info.buffer_size()].chunks_exact(ch) {
-        colours.insert([p[0], p[1], p[2]]);
-    }
-    assert!(colours.len() > 20, "{} colours", colours.len());
+    let (size, colours) = png_size_and_colours(&png);
+    assert_eq!(size, (800, 700));
+    assert!(colours > 20, "{colours} colours");
     match std::process::Command::new("python3")
         .args(["-c", "import numpy"])
         .output()
