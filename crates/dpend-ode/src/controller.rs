@@ -276,7 +276,7 @@ impl<const L: usize> PiLanes<L> {
             // they get a harmless stand-in.
             let normal = (f64::MIN_POSITIVE..=f64::MAX).contains(&e2);
             let x = if normal { e2 } else { 1.0 };
-            let (e, t, q) = log2_parts_lane(x);
+            let (e, t, q) = log2_parts(x);
             let l = c * e + (c * t) * q;
             let lg_floor = e + t * q;
             let lg_floor = if lg_floor < LOG2_1E_8 {
@@ -322,11 +322,19 @@ impl<const L: usize> PiLanes<L> {
     }
 }
 
-/// [`log2_parts`] with the arithmetic shift and the integer-to-float
-/// conversion done by bit operations (the same values: the exponent is a
-/// small integer), so that it vectorises on AVX2.
+/// `(e, t, q)` with `log2(x) ≈ e + t q(t)` for a normal `x > 0`:
+/// `x = 2^e (1 + t)` with `1 + t` in `[√½, √2)` (exact, from the bits), and
+/// `q` a degree-7 polynomial fit to `log2(1 + t) / t` at Chebyshev nodes
+/// (absolute error of `e + t q` below 1e-7), in Estrin's scheme. The
+/// exponent `e = ⌊(bits − bits(√½)) / 2^52⌋` is taken with a logical shift
+/// of a value made non-negative and turned into a float by bit operations
+/// (the same values as an arithmetic shift and a cast), so that
+/// [`PiLanes`] vectorises it on AVX2; the scalar controller calls the same
+/// function.
 #[inline(always)]
-fn log2_parts_lane(x: f64) -> (f64, f64, f64) {
+fn log2_parts(x: f64) -> (f64, f64, f64) {
+    // Bits of √½: subtracting them moves the exponent up by one exactly
+    // when the mantissa is >= √2.
     const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd;
     // 2^52 as f64, whose low mantissa bits take a small integer exactly.
     const TWO52: u64 = 0x4330_0000_0000_0000;
@@ -339,22 +347,6 @@ fn log2_parts_lane(x: f64) -> (f64, f64, f64) {
     let kf = (f64::from_bits(TWO52 | kb) - f64::from_bits(TWO52)) - 1024.0;
     let t = m - 1.0;
     (kf, t, log2_q(t))
-}
-
-/// `(e, t, q)` with `log2(x) ≈ e + t q(t)` for a normal `x > 0`:
-/// `x = 2^e (1 + t)` with `1 + t` in `[√½, √2)` (exact, from the bits), and
-/// `q` a degree-7 polynomial fit to `log2(1 + t) / t` at Chebyshev nodes
-/// (absolute error of `e + t q` below 1e-7), in Estrin's scheme.
-#[inline(always)]
-fn log2_parts(x: f64) -> (f64, f64, f64) {
-    // Bits of √½: subtracting them moves the exponent up by one exactly
-    // when the mantissa is >= √2.
-    const SQRT_HALF: u64 = 0x3fe6_a09e_667f_3bcd;
-    let bits = x.to_bits();
-    let k = (bits.wrapping_sub(SQRT_HALF) as i64) >> 52;
-    let m = f64::from_bits(bits.wrapping_sub((k as u64) << 52));
-    let t = m - 1.0;
-    (k as f64, t, log2_q(t))
 }
 
 /// The polynomial `q(t)` of [`log2_parts`].
