@@ -19,7 +19,7 @@
 //! every lane is done. Which lane a pendulum lands in never changes its
 //! bits.
 
-use crate::engine::{coefficients, set_coefficients, Member, Quantity};
+use crate::engine::{coefficients, member_rhs, set_coefficients, Member, Quantity};
 use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_models::Pendulum;
 use dpend_ode::arith::madd;
@@ -81,9 +81,7 @@ where
 /// own models as the scalar fallback).
 #[inline(always)]
 fn rhs_of(members: &[Member], ch: &Chunk, y: &State) -> State {
-    let who = ch.who;
-    let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
-    rhs_guarded(&ch.c, y, &scalar)
+    rhs_guarded(&ch.c, y, &member_rhs(members, ch.who))
 }
 
 /// The stages of one attempt of every chunk `c` with `run[c]`, with steps
@@ -321,9 +319,7 @@ impl Chunk {
     /// the accepted lanes' new state (and twin's, when `TWIN`).
     #[inline(always)]
     fn conclude<const TWIN: bool>(&mut self, s: &Setup, p: Prepared, st: &Stages) -> Outcome {
-        let members = s.members;
-        let who = self.who;
-        let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+        let scalar = member_rhs(s.members, self.who);
         let t_end = s.t_end;
         let Prepared { hs, last, failed } = p;
         let y = self.y;

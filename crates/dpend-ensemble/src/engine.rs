@@ -216,6 +216,16 @@ pub(crate) fn coefficients(p: &Pendulum) -> [f64; 6] {
     [j1, j2, k, g1, g2, det0]
 }
 
+/// The scalar fallback of [`lanes::rhs_guarded`] for a chunk whose lane `l`
+/// holds member `who[l]`: that member's own `Pendulum::rhs`.
+#[inline(always)]
+pub(crate) fn member_rhs(
+    members: &[Member],
+    who: [usize; LANES],
+) -> impl Fn(usize, &[f64; 4]) -> [f64; 4] + '_ {
+    move |l, y| members[who[l]].pendulum.rhs(0.0, y)
+}
+
 /// A scalar RK4 step with `Pendulum`'s own right-hand side (for lanes whose
 /// angles are beyond the lane `sin_cos`'s range).
 fn rk4_scalar(p: &Pendulum, y: &[f64; 4], k1: &[f64; 4], hs: f64) -> [f64; 4] {
@@ -302,10 +312,8 @@ impl Tile {
     /// beyond the lane `sin_cos`'s range (a start that has spun 10^5 turns).
     #[inline(always)]
     fn rhs_guarded(&self, members: &[Member], ch: usize, y: &State) -> State {
-        let who = &self.who[ch * LANES..(ch + 1) * LANES];
-        lanes::rhs_guarded(&self.c[ch], y, &|l, yl: &[f64; 4]| {
-            members[who[l]].pendulum.rhs(0.0, yl)
-        })
+        let who = std::array::from_fn(|l| self.who[ch * LANES + l]);
+        lanes::rhs_guarded(&self.c[ch], y, &member_rhs(members, who))
     }
 
     #[inline(always)]

@@ -22,10 +22,11 @@
 //! single solver returns an error) is marked failed: its state becomes NaN
 //! and it takes no further part.
 
-use crate::engine::{coefficients, crossing, next_step, set_coefficients, Member, Quantity};
+use crate::engine::{
+    coefficients, crossing, member_rhs, next_step, set_coefficients, Member, Quantity,
+};
 use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_ode::gauss::tableau::{lagrange, GL4};
-use dpend_ode::System;
 use std::f64::consts::PI;
 
 /// The most fixed-point iterations per step, as `dpend_ode::Gauss`'s default.
@@ -475,7 +476,7 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
                 ty[j][l] = y0[j] + e;
             }
         }
-        let scalar = |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y);
+        let scalar = member_rhs(members, who);
         ls.base.push(Gl4Chunk::new(&c, y, &scalar));
         if twin_d0.is_some() {
             ls.twin.push(Gl4Chunk::new(&c, ty, &scalar));
@@ -489,11 +490,7 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
     let mut steps = 0u64;
     while t != t_end {
         let (hs, t_new, last) = next_step(t, dt, t_end);
-        // The scalar fallback of chunk `cx`: its members' own models.
-        let scalar_of = |cx: usize| {
-            let who = ls.who[cx];
-            move |l: usize, y: &[f64; 4]| members[who[l]].pendulum.rhs(0.0, y)
-        };
+        let scalar_of = |cx: usize| member_rhs(members, ls.who[cx]);
         if let Some(d0) = twin_d0 {
             // A chunk and its twin side by side.
             for ch in 0..nch {
