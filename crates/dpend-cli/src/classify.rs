@@ -1,10 +1,35 @@
 //! `dpend classify`.
 
-use crate::cli::{ClassifyArgs, IntegratorArg, MethodArg, SolverArgs};
-use crate::config::{layered, start_warnings, UsageError};
+use crate::args::{IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::UsageError;
+use crate::scenario::{layered, start_warnings};
+use clap::Args;
 use dpend::analysis::classify::{classify, ClassifyOptions};
 use dpend::analysis::AnalysisError;
 use serde_json::json;
+
+/// `dpend classify`.
+#[derive(Debug, Args)]
+pub struct ClassifyArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub scenario: ScenarioArgs,
+    /// Length of the orbit (and the Lyapunov averaging time), s, >= 20 [default 500].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Integrator [default dop853].
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorArg>,
+    /// Relative tolerance [default 1e-10].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance [default 1e-10].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Print the evidence as JSON instead of text.
+    #[arg(long)]
+    pub json: bool,
+}
 
 /// `dpend classify`: the verdict on stdout, then the evidence, one line each.
 pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
@@ -18,6 +43,7 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
         ..SolverArgs::default()
     };
     let l = layered(&args.scenario.sources(&solver))?;
+    l.require_free("classify")?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     for w in start_warnings(&p, &y0, l.preset_name()) {

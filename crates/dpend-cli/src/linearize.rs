@@ -1,9 +1,10 @@
 //! `dpend linearize` and `dpend linerr`: the state-space model about an
 //! equilibrium, and the error of the linear model.
 
-use crate::cli::{Format, ModelArgs, SolverArgs, StateArgs};
-use crate::config::{layered, Layered, Sources, UsageError};
+use crate::args::{Format, ModelArgs, SolverArgs, StateArgs};
+use crate::error::UsageError;
 use crate::output::with_exporter;
+use crate::scenario::{layered, Layered, Sources};
 use clap::{Args, ValueEnum};
 use dpend::analysis::linearize::{
     equilibrium, linearization_error, linearize as lin, Basis, Complex, Coordinates, Input, Joint,

@@ -1,14 +1,78 @@
 //! `dpend lyapunov`.
 
-use crate::cli::{IntegratorArg, LyapunovArgs, LyapunovMethod, MethodArg, SolverArgs};
-use crate::config::{layered, start_warnings, UsageError};
+use crate::args::{Format, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::UsageError;
 use crate::output::with_exporter;
+use crate::scenario::{layered, start_warnings};
+use clap::{Args, ValueEnum};
 use dpend::analysis::lyapunov::{
     largest_exponent, separation, spectrum, BenettinOptions, FitRange, SeparationOptions,
     SpectrumOptions,
 };
 use dpend::analysis::AnalysisError;
 use serde_json::json;
+use std::path::PathBuf;
+
+/// The Lyapunov estimators.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum LyapunovMethod {
+    /// Largest exponent by two-trajectory renormalisation (Benettin et al. 1980).
+    Benettin,
+    /// The paper's method: slope of ln(separation) of two close trajectories, fitted over the growth region.
+    Separation,
+    /// All four exponents from the variational equations with QR re-orthonormalisation.
+    Spectrum,
+}
+
+/// `dpend lyapunov`.
+#[derive(Debug, Args)]
+pub struct LyapunovArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub scenario: ScenarioArgs,
+    /// Estimator [default benettin].
+    #[arg(long, value_enum, default_value_t = LyapunovMethod::Benettin)]
+    pub method: LyapunovMethod,
+    /// Integrator [default dop853].
+    #[arg(long, value_enum)]
+    pub integrator: Option<IntegratorArg>,
+    /// Relative tolerance, in (0, 1) [default 1e-10].
+    #[arg(long)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance, >= 0 [default 1e-10].
+    #[arg(long)]
+    pub atol: Option<f64>,
+    /// Averaging time after the transient (benettin, spectrum) or integrated time (separation), s [default 1000; separation 30].
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Time discarded before averaging, s, >= 0 (benettin, spectrum) [default 10].
+    #[arg(long)]
+    pub transient: Option<f64>,
+    /// Renormalisation interval, s, > 0 (benettin, spectrum) [default 1].
+    #[arg(long)]
+    pub tau: Option<f64>,
+    /// Initial separation, > 0 (benettin, separation) [default 1e-8].
+    #[arg(long)]
+    pub d0: Option<f64>,
+    /// Blocks for the uncertainty (standard error over blocks), >= 2 (benettin, spectrum) [default 10].
+    #[arg(long)]
+    pub segments: Option<usize>,
+    /// Spacing of the separation series, s, > 0 (separation) [default 0.01].
+    #[arg(long)]
+    pub dt: Option<f64>,
+    /// Fit range FROM:TO in s (separation) [default: the detected growth region].
+    #[arg(long, value_name = "FROM:TO")]
+    pub fit: Option<String>,
+    /// Output format [default csv].
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Write the data here instead of stdout (written whole or not at all).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// No summary or warnings on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
 
 fn usage_or(e: AnalysisError) -> anyhow::Error {
     match e {
@@ -40,6 +104,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
         ..SolverArgs::default()
     };
     let l = layered(&args.scenario.sources(&solver))?;
+    l.require_free("lyapunov")?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     let integrator = l.integrator(1e-10)?;

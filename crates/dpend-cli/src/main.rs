@@ -8,16 +8,17 @@
 // mean what they say, not intra-doc links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+mod args;
 mod classify;
 mod cli;
-mod config;
-mod friction;
+mod error;
 mod linearize;
 mod lyapunov;
 mod map;
 mod output;
 mod plot;
 mod poincare;
+mod scenario;
 mod serve;
 mod simulate;
 
@@ -61,7 +62,7 @@ fn main() -> ExitCode {
         Err(e) if simulate::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("error: {e:#}");
-            if e.downcast_ref::<config::UsageError>().is_some() {
+            if e.downcast_ref::<error::UsageError>().is_some() {
                 ExitCode::from(2)
             } else {
                 ExitCode::FAILURE

@@ -3,9 +3,10 @@
 //! optionally one shard (a block of rows) of the map at a time; and
 //! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
-use crate::cli::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
-use crate::config::{layered, Sources, UsageError};
+use crate::args::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::UsageError;
 use crate::output::Staged;
+use crate::scenario::{layered, Sources};
 use clap::{Args, ValueEnum};
 use dpend::analysis::poincare::{Coord, PoincareSection};
 use dpend::models::Pendulum;
@@ -447,6 +448,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         state: &state,
         solver: &args.solver,
     })?;
+    lay.require_free("map")?;
     let base = lay.pendulum()?;
     let y0 = lay.initial_state(&base)?;
     let start = base.velocity_state(&y0);

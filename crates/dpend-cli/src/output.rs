@@ -50,6 +50,19 @@ pub trait Exporter {
     fn row(&mut self, r: &[f64]) -> io::Result<()>;
     /// After the last row, with the run's summary.
     fn end(&mut self, summary: &serde_json::Value) -> io::Result<()>;
+    /// Instead of [`Exporter::end`] when the run failed after `begin`: end
+    /// the output cleanly, saying that the run failed, where and why (a
+    /// reader of stdout, which cannot take back the rows it has seen, must
+    /// not mistake them for a finished run).
+    fn fail(&mut self, message: &str, t_last: Option<f64>) -> io::Result<()>;
+}
+
+fn failure_text(message: &str, t_last: Option<f64>) -> String {
+    let flat = message.replace(['\n', '\r'], " ");
+    match t_last {
+        Some(t) => format!("run failed after the sample at t = {t}: {flat}"),
+        None => format!("run failed before the first sample: {flat}"),
+    }
 }
 
 /// CSV with a header row.
@@ -82,6 +95,13 @@ impl<W: Write> Exporter for Csv<W> {
         self.out.write_all(b"\n")
     }
     fn end(&mut self, _summary: &serde_json::Value) -> io::Result<()> {
+        self.out.flush()
+    }
+    fn fail(&mut self, message: &str, t_last: Option<f64>) -> io::Result<()> {
+        // A comment line: CSV readers stop or skip there (pandas `comment="#"`),
+        // and a reader that parses every line fails on it instead of
+        // silently taking a truncated series.
+        writeln!(self.out, "# dpend: {}", failure_text(message, t_last))?;
         self.out.flush()
     }
 }
@@ -134,6 +154,13 @@ impl<W: Write> Exporter for Json<W> {
         writeln!(self.out, "\n],\"summary\":{summary}}}")?;
         self.out.flush()
     }
+    fn fail(&mut self, message: &str, t_last: Option<f64>) -> io::Result<()> {
+        // Still one valid JSON document, whose "error" says the rows stop early.
+        let err = serde_json::json!({"failed": true, "message": failure_text(message, t_last),
+            "t_last_sample": t_last});
+        writeln!(self.out, "\n],\"error\":{err}}}")?;
+        self.out.flush()
+    }
 }
 
 /// Run `f` with an exporter of `format` writing to stdout, or to `path`
@@ -143,11 +170,11 @@ impl<W: Write> Exporter for Json<W> {
 /// # Errors
 /// `f`'s error, or an I/O error naming the file.
 pub fn with_exporter<T>(
-    format: crate::cli::Format,
+    format: crate::args::Format,
     path: Option<&std::path::Path>,
     f: impl FnOnce(&mut dyn Exporter) -> anyhow::Result<T>,
 ) -> anyhow::Result<T> {
-    use crate::cli::Format;
+    use crate::args::Format;
     use std::io::BufWriter;
     match path {
         None => {

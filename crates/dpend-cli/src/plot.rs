@@ -1,7 +1,8 @@
 //! `dpend plot KIND` and `dpend animate`: pictures and animations (dpend-plot).
 
-use crate::cli::{ScenarioArgs, SolverArgs};
-use crate::config::{layered, start_warnings, Layered, UsageError};
+use crate::args::{FrictionArgs, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::UsageError;
+use crate::scenario::{layered, start_warnings, Layered};
 use clap::{Args, ValueEnum};
 use dpend::analysis::linearize::{linearization_error, LinErrOptions};
 use dpend::analysis::lyapunov::{largest_exponent, separation, BenettinOptions, SeparationOptions};
@@ -109,7 +110,7 @@ pub struct PlotArgs {
     pub deflect: Option<String>,
     #[command(flatten)]
     #[allow(missing_docs)]
-    pub friction: crate::friction::FrictionArgs,
+    pub friction: FrictionArgs,
     /// No warnings or summary on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
@@ -150,7 +151,7 @@ pub struct AnimateArgs {
     pub scenario: ScenarioArgs,
     /// Integrator [default dop853].
     #[arg(long, value_enum)]
-    pub method: Option<crate::cli::IntegratorArg>,
+    pub method: Option<IntegratorArg>,
     /// Relative tolerance, in (0, 1) [default 1e-10].
     #[arg(long)]
     pub rtol: Option<f64>,
@@ -244,6 +245,14 @@ fn deg_scale(degrees: bool) -> f64 {
 pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output).map_err(plot_err)?;
     let l = layered(&args.scenario.sources(&args.solver))?;
+    if args.kind != PlotKind::Stiction {
+        l.require_free("plot")?;
+        if l.forces(&args.friction)?.is_some() {
+            return Err(usage(
+                "the friction and drive flags apply only to `dpend plot stiction`",
+            ));
+        }
+    }
     let p = l.pendulum()?;
     let integ = l.integrator(1e-10)?;
     let theme = Theme::default();
@@ -654,14 +663,15 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     }
     let solver = SolverArgs {
         method: args.method.map(|m| match m {
-            crate::cli::IntegratorArg::Dopri5 => crate::cli::MethodArg::Dopri5,
-            crate::cli::IntegratorArg::Dop853 => crate::cli::MethodArg::Dop853,
+            IntegratorArg::Dopri5 => MethodArg::Dopri5,
+            IntegratorArg::Dop853 => MethodArg::Dop853,
         }),
         rtol: args.rtol,
         atol: args.atol,
         ..SolverArgs::default()
     };
     let l = layered(&args.scenario.sources(&solver))?;
+    l.require_free("animate")?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     let integ = l.integrator(1e-10)?;
@@ -759,15 +769,7 @@ fn stiction(
     title: &str,
 ) -> anyhow::Result<dpend_plot::StictionPlot> {
     use dpend::hybrid::{self, HybridPendulum, Options};
-    let sim = crate::cli::SimulateArgs {
-        scenario: args.scenario.clone(),
-        solver: args.solver.clone(),
-        friction: args.friction.clone(),
-        format: crate::cli::Format::Csv,
-        output: None,
-        quiet: true,
-    };
-    let h = crate::friction::setup(&sim, l.preset_name())?.ok_or_else(|| {
+    let h = l.forces(&args.friction)?.ok_or_else(|| {
         usage(
             "`dpend plot stiction` needs friction: --preset paper-stiction-slow or \
              paper-stiction-fast, a [friction] section in the scenario file, or \

@@ -1,14 +1,64 @@
 //! `dpend poincare`.
 
-use crate::cli::{DirectionArg, PoincareArgs};
-use crate::config::{layered, start_warnings, UsageError};
+use crate::args::{DirectionArg, Format, ScenarioArgs, SolverArgs};
+use crate::error::UsageError;
 use crate::output::with_exporter;
+use crate::scenario::{layered, start_warnings};
+use clap::Args;
 use dpend::analysis::poincare::{
     fixed_energy_map, seed_grid, stream_orbit, Coord, Crossing, PoincareSection, SectionRun,
 };
 use dpend::models::Pendulum;
 use dpend::ode::Direction;
 use serde_json::json;
+use std::path::PathBuf;
+
+/// `dpend poincare`.
+#[derive(Debug, Args)]
+pub struct PoincareArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub solver: SolverArgs,
+    /// The section, COORD=VALUE with COORD one of theta1, theta2, omega1, omega2, p1, p2 (angles in rad, or degrees with --degrees) [default theta2=0].
+    #[arg(long, value_name = "COORD=VALUE")]
+    pub section: Option<String>,
+    /// Which crossings count [default rising].
+    #[arg(long, value_enum, default_value_t = DirectionArg::Rising)]
+    pub direction: DirectionArg,
+    /// For an angle section, count only crossings of the value itself, not of value + 2πk.
+    #[arg(long)]
+    pub no_modulo: bool,
+    /// The two coordinates each crossing is projected on [default theta1,omega1].
+    #[arg(long, value_name = "A,B")]
+    pub project: Option<String>,
+    /// Do not wrap projected angles into (−π, π].
+    #[arg(long)]
+    pub no_wrap: bool,
+    /// Stop each orbit after this many crossings, >= 1 [default: none for one orbit, 500 for a map].
+    #[arg(long)]
+    pub max_crossings: Option<usize>,
+    /// Fixed-energy map: the energy of every orbit, J.
+    #[arg(long)]
+    pub energy: Option<f64>,
+    /// Map seeds: the other angle over FROM:TO:N, rad (degrees with --degrees) [default -3:3:11].
+    #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
+    pub seed_angle: Option<String>,
+    /// Map seeds: its angular velocity over FROM:TO:N, rad/s (deg/s with --degrees) [default -6:6:11].
+    #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
+    pub seed_omega: Option<String>,
+    /// Output format [default csv].
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Write the data here instead of stdout (written whole or not at all).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// No summary or warnings on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
 
 /// The columns of every crossing row.
 pub const COLUMNS: [&str; 11] = [
@@ -122,6 +172,7 @@ fn row(p: &Pendulum, c: &Crossing) -> [f64; 11] {
 /// `dpend poincare`.
 pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
     let l = layered(&args.scenario.sources(&args.solver))?;
+    l.require_free("poincare")?;
     if args.solver.dt.is_some() || args.solver.step.is_some() {
         return Err(UsageError(
             "`dt` and `step` do not apply to poincare (crossings are events)".into(),

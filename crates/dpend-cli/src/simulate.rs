@@ -1,23 +1,108 @@
-//! `dpend simulate`.
+//! `dpend simulate`: one pendulum, one flow. The scenario gives the model —
+//! the free pendulum, or the pendulum with joint friction and drives — the
+//! start and the integrator; the samples stream to CSV or JSON; a runtime
+//! failure ends the output cleanly and says so.
 
-use crate::cli::SimulateArgs;
-use crate::config::{resolve, Method, RunConfig};
+use crate::args::{Format, FrictionArgs, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::{usage, Num, UsageError};
 use crate::output::{row, with_exporter, Exporter, COLUMNS};
-use anyhow::Context;
-use dpend::ode::{
-    integrate_until, Dop853, Dopri5, Gauss, OdeError, Output, Record, Rk4, RunReport,
-};
+use crate::scenario::{layered, start_warnings, Forces, Method};
+use clap::Args;
+use dpend::hybrid::{self, HybridPendulum, JointMode, Options};
+use dpend::models::Pendulum;
+use dpend::ode::{integrate_until, Dop853, Dopri5, Gauss, OdeError, Output, Record, Rk4};
 use serde_json::json;
 use std::io;
 use std::ops::ControlFlow;
+use std::path::PathBuf;
 
-/// What the run measured, for the summary.
-struct Ledger {
-    h0: f64,
-    scale: f64,
-    max_drift: f64,
-    final_drift: f64,
-    rows: u64,
+/// `dpend simulate`.
+#[derive(Debug, Args)]
+pub struct SimulateArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub scenario: ScenarioArgs,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub solver: SolverArgs,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub friction: FrictionArgs,
+    /// Output format [default csv].
+    #[arg(long, value_enum, default_value_t = Format::Csv)]
+    pub format: Format,
+    /// Write the data here instead of stdout (written whole or not at all).
+    #[arg(long, short = 'o', value_name = "FILE")]
+    pub output: Option<PathBuf>,
+    /// No summary or warnings on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+/// A checked simulation request.
+#[derive(Debug, Clone)]
+pub struct RunConfig {
+    /// Preset the run started from, if any.
+    pub preset: Option<&'static str>,
+    /// The pendulum.
+    pub pendulum: Pendulum,
+    /// Joint friction and drives, if any (`None`: the free pendulum).
+    pub forces: Option<Forces>,
+    /// Canonical initial state.
+    pub y0: [f64; 4],
+    /// End time.
+    pub t_end: f64,
+    /// Output spacing.
+    pub dt: f64,
+    /// Integrator.
+    pub method: Method,
+    /// Warnings to show the user.
+    pub warnings: Vec<String>,
+}
+
+/// Build the `simulate` configuration from the layers.
+///
+/// # Errors
+/// A [`UsageError`] that names the offending field and its allowed range.
+pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
+    let l = layered(&args.scenario.sources(&args.solver))?;
+    let pendulum = l.pendulum()?;
+    let y0 = l.initial_state(&pendulum)?;
+    let t_end = l.t_end(true, 10.0)?;
+    let dt = l.dt()?;
+    if t_end / dt > 1e9 {
+        return usage(format!(
+            "`dt` = {} gives more than 1e9 samples over t_end = {}; choose a larger dt",
+            Num(dt),
+            Num(t_end)
+        ));
+    }
+    let method = l.method(MethodArg::Dopri5, 1e-10, true)?;
+    if let Method::Rk4(h) | Method::Gauss(h, _) = method {
+        if t_end / h > 1e10 {
+            return usage(format!(
+                "`step` = {} needs more than 1e10 steps; choose a larger step",
+                Num(h)
+            ));
+        }
+    }
+    let forces = l.forces(&args.friction)?;
+    if forces.is_some() && !matches!(method, Method::Dopri5(_) | Method::Dop853(_)) {
+        return usage(format!(
+            "joint friction and drives need an adaptive method (--method dopri5 or dop853), not {}",
+            method.name()
+        ));
+    }
+    Ok(RunConfig {
+        preset: l.preset_name(),
+        warnings: start_warnings(&pendulum, &y0, l.preset_name()),
+        pendulum,
+        forces,
+        y0,
+        t_end,
+        dt,
+        method,
+    })
 }
 
 fn meta(cfg: &RunConfig) -> serde_json::Value {
@@ -31,7 +116,7 @@ fn meta(cfg: &RunConfig) -> serde_json::Value {
         }),
         Method::Rk4(h) | Method::Gauss(h, _) => json!({"method": cfg.method.name(), "step": h}),
     };
-    json!({
+    let mut m = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": cfg.preset,
         "model": {
@@ -45,91 +130,30 @@ fn meta(cfg: &RunConfig) -> serde_json::Value {
         "initial": {"theta1": cfg.y0[0], "theta2": cfg.y0[1], "p1": cfg.y0[2], "p2": cfg.y0[3]},
         "t_end": cfg.t_end, "dt": cfg.dt,
         "solver": solver,
-        "units": "SI; angles in rad, angular velocities in rad/s, momenta in kg m^2/s, energy in J",
-    })
-}
-
-/// Run the integration, streaming rows to `exp`.
-fn run_into(cfg: &RunConfig, exp: &mut dyn Exporter) -> anyhow::Result<(RunReport<4>, Ledger)> {
-    let p = cfg.pendulum;
-    let h0 = p.energy(&cfg.y0).total;
-    let mut ledger = Ledger {
-        h0,
-        scale: p.energy_scale(h0),
-        max_drift: 0.0,
-        final_drift: 0.0,
-        rows: 0,
-    };
-    exp.begin(&meta(cfg), &COLUMNS)?;
-    let mut io_err: Option<io::Error> = None;
-    let out = Output::Every(cfg.dt);
-    let result: Result<RunReport<4>, OdeError> = {
-        // A failed write (e.g. a closed pipe) stops the run at once.
-        let mut sink = |r: &Record<4>| {
-            if let Record::Sample { t, y } = r {
-                let rw = row(&p, *t, y);
-                let d = (rw[11] - ledger.h0) / ledger.scale;
-                ledger.max_drift = ledger.max_drift.max(d.abs());
-                ledger.final_drift = d;
-                ledger.rows += 1;
-                if let Err(e) = exp.row(&rw) {
-                    io_err = Some(e);
-                    return ControlFlow::Break(());
-                }
-            }
-            ControlFlow::Continue(())
-        };
-        match cfg.method {
-            Method::Dopri5(o) => integrate_until(
-                &mut Dopri5::new(p, 0.0, cfg.y0, cfg.t_end, o)?,
-                &out,
-                &[],
-                &mut sink,
-            ),
-            Method::Dop853(o) => integrate_until(
-                &mut Dop853::new(p, 0.0, cfg.y0, cfg.t_end, o)?,
-                &out,
-                &[],
-                &mut sink,
-            ),
-            Method::Rk4(h) => integrate_until(
-                &mut Rk4::new(p, 0.0, cfg.y0, cfg.t_end, h)?,
-                &out,
-                &[],
-                &mut sink,
-            ),
-            Method::Gauss(h, order) => integrate_until(
-                &mut Gauss::new(p, 0.0, cfg.y0, cfg.t_end, h, order)?,
-                &out,
-                &[],
-                &mut sink,
-            ),
-        }
-    };
-    if let Some(e) = io_err {
-        return Err(e.into());
+        "units": "SI; angles in rad, angular velocities in rad/s, momenta in kg m^2/s, torques in N m, forces in N, energy in J",
+    });
+    if let Some(f) = &cfg.forces {
+        m["friction"] = json!(format!("{:?}", f.friction));
+        m["drives"] = json!(format!("{:?}", f.drives));
+        m["modes"] = json!("1 slipping forward, -1 slipping backward, 0 stuck");
     }
-    let report = result.context("integration failed")?;
-    Ok((report, ledger))
+    m
 }
 
-fn summary_json(cfg: &RunConfig, rep: &RunReport<4>, l: &Ledger) -> serde_json::Value {
-    json!({
-        "method": cfg.method.name(),
-        "t_final": rep.t,
-        "steps": rep.stats.n_accept,
-        "rejected": rep.stats.n_reject,
-        "evaluations": rep.stats.n_eval,
-        "samples": l.rows,
-        "energy_initial": l.h0,
-        "energy_scale": l.scale,
-        "relative_energy_drift_max": l.max_drift,
-        "relative_energy_drift_final": l.final_drift,
-    })
+/// What a finished run reports: its JSON summary and its stderr line.
+struct Done {
+    summary: serde_json::Value,
+    line: String,
+}
+
+/// A run's failure after it may have written rows: the message and the time.
+struct Failed {
+    t: Option<f64>,
+    error: anyhow::Error,
 }
 
 /// `dpend simulate`: returns an error for runtime failures; usage errors come
-/// back as [`crate::config::UsageError`] inside the anyhow error.
+/// back as [`UsageError`] inside the anyhow error.
 pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     let cfg = resolve(args)?;
     if !args.quiet {
@@ -137,38 +161,279 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             eprintln!("warning: {w}");
         }
     }
-    if let Some(h) = &cfg.hybrid {
-        return crate::friction::simulate(args, &cfg, h);
-    }
-    let (report, ledger) =
-        with_exporter(args.format, args.output.as_deref(), |exp| finish(&cfg, exp))?;
-    if !args.quiet {
-        let st = report.stats;
-        let tol = match cfg.method {
-            Method::Dopri5(o) | Method::Dop853(o) => {
-                format!(" rtol={:e} atol={:e}", o.tol.rtol()[0], o.tol.atol()[0])
+    let done = with_exporter(args.format, args.output.as_deref(), |exp| {
+        let mut columns: Vec<&str> = COLUMNS.to_vec();
+        if let Some(f) = &cfg.forces {
+            columns.extend(JOINT_COLUMNS);
+            if f.sensors {
+                columns.extend(SENSOR_COLUMNS);
             }
-            Method::Rk4(h) | Method::Gauss(h, _) => format!(" step={h}"),
+        }
+        exp.begin(&meta(&cfg), &columns)?;
+        let result = match &cfg.forces {
+            None => run_free(&cfg, exp),
+            Some(f) => run_forced(&cfg, f, exp),
         };
-        eprintln!(
-            "{}{tol}: t = 0 .. {}, {} steps ({} rejected), {} evaluations, {} samples; relative energy drift: max {:.3e}, final {:.3e}",
-            cfg.method.name(),
-            report.t,
-            st.n_accept,
-            st.n_reject,
-            st.n_eval,
-            ledger.rows,
-            ledger.max_drift,
-            ledger.final_drift
-        );
+        match result {
+            Ok(done) => {
+                exp.end(&done.summary)?;
+                Ok(done)
+            }
+            Err(Failed { t, error }) => {
+                if !is_broken_pipe(&error) {
+                    // The rows so far stay (stdout cannot take them back);
+                    // the output ends cleanly and says the run failed.
+                    exp.fail(&format!("{error:#}"), t)?;
+                }
+                Err(error)
+            }
+        }
+    })?;
+    if !args.quiet {
+        eprintln!("{}", done.line);
     }
     Ok(())
 }
 
-fn finish(cfg: &RunConfig, exp: &mut dyn Exporter) -> anyhow::Result<(RunReport<4>, Ledger)> {
-    let (rep, ledger) = run_into(cfg, exp)?;
-    exp.end(&summary_json(cfg, &rep, &ledger))?;
-    Ok((rep, ledger))
+/// The free pendulum through the chosen integrator.
+fn run_free(cfg: &RunConfig, exp: &mut dyn Exporter) -> Result<Done, Failed> {
+    let p = cfg.pendulum;
+    let h0 = p.energy(&cfg.y0).total;
+    let scale = p.energy_scale(h0);
+    let (mut max_drift, mut final_drift, mut rows, mut last_t) = (0.0f64, 0.0, 0u64, None);
+    let mut io_err: Option<io::Error> = None;
+    let out = Output::Every(cfg.dt);
+    let result = {
+        // A failed write (e.g. a closed pipe) stops the run at once.
+        let mut sink = |r: &Record<4>| {
+            if let Record::Sample { t, y } = r {
+                let rw = row(&p, *t, y);
+                let d = (rw[11] - h0) / scale;
+                max_drift = max_drift.max(d.abs());
+                final_drift = d;
+                rows += 1;
+                last_t = Some(*t);
+                if let Err(e) = exp.row(&rw) {
+                    io_err = Some(e);
+                    return ControlFlow::Break(());
+                }
+            }
+            ControlFlow::Continue(())
+        };
+        let (y0, t_end) = (cfg.y0, cfg.t_end);
+        match cfg.method {
+            Method::Dopri5(o) => Dopri5::new(p, 0.0, y0, t_end, o)
+                .and_then(|mut s| integrate_until(&mut s, &out, &[], &mut sink)),
+            Method::Dop853(o) => Dop853::new(p, 0.0, y0, t_end, o)
+                .and_then(|mut s| integrate_until(&mut s, &out, &[], &mut sink)),
+            Method::Rk4(h) => Rk4::new(p, 0.0, y0, t_end, h)
+                .and_then(|mut s| integrate_until(&mut s, &out, &[], &mut sink)),
+            Method::Gauss(h, order) => Gauss::new(p, 0.0, y0, t_end, h, order)
+                .and_then(|mut s| integrate_until(&mut s, &out, &[], &mut sink)),
+        }
+    };
+    if let Some(e) = io_err {
+        return Err(Failed {
+            t: last_t,
+            error: e.into(),
+        });
+    }
+    let rep = result.map_err(|e: OdeError| Failed {
+        t: last_t,
+        error: anyhow::Error::new(e).context("integration failed"),
+    })?;
+    let st = rep.stats;
+    let tol = match cfg.method {
+        Method::Dopri5(o) | Method::Dop853(o) => {
+            format!(" rtol={:e} atol={:e}", o.tol.rtol()[0], o.tol.atol()[0])
+        }
+        Method::Rk4(h) | Method::Gauss(h, _) => format!(" step={}", Num(h)),
+    };
+    Ok(Done {
+        summary: json!({
+            "method": cfg.method.name(),
+            "t_final": rep.t,
+            "steps": st.n_accept,
+            "rejected": st.n_reject,
+            "evaluations": st.n_eval,
+            "samples": rows,
+            "energy_initial": h0,
+            "energy_scale": scale,
+            "relative_energy_drift_max": max_drift,
+            "relative_energy_drift_final": final_drift,
+        }),
+        line: format!(
+            "{}{tol}: t = 0 .. {}, {} steps ({} rejected), {} evaluations, {} samples; relative energy drift: max {:.3e}, final {:.3e}",
+            cfg.method.name(),
+            rep.t,
+            st.n_accept,
+            st.n_reject,
+            st.n_eval,
+            rows,
+            max_drift,
+            final_drift
+        ),
+    })
+}
+
+const JOINT_COLUMNS: [&str; 9] = [
+    "shoulder_mode",
+    "shoulder_friction",
+    "shoulder_velocity",
+    "elbow_mode",
+    "elbow_friction",
+    "elbow_velocity",
+    "dissipated",
+    "work",
+    "energy_balance",
+];
+
+const SENSOR_COLUMNS: [&str; 12] = [
+    "alpha1",
+    "alpha2",
+    "pivot_fx",
+    "pivot_fy",
+    "elbow_fx",
+    "elbow_fy",
+    "shoulder_drive",
+    "shoulder_kinetic",
+    "shoulder_constraint",
+    "elbow_drive",
+    "elbow_kinetic",
+    "elbow_constraint",
+];
+
+fn mode_number(m: JointMode) -> f64 {
+    m.sign()
+}
+
+/// The pendulum with friction and drives, through the stick–slip automaton.
+fn run_forced(cfg: &RunConfig, f: &Forces, exp: &mut dyn Exporter) -> Result<Done, Failed> {
+    let fail = |error: anyhow::Error| Failed { t: None, error };
+    let (Method::Dopri5(o) | Method::Dop853(o)) = cfg.method else {
+        return Err(fail(
+            UsageError("joint friction and drives need an adaptive method".into()).into(),
+        ));
+    };
+    let opts = Options {
+        method: if matches!(cfg.method, Method::Dopri5(_)) {
+            hybrid::Method::Dopri5
+        } else {
+            hybrid::Method::Dop853
+        },
+        rtol: o.tol.rtol()[0],
+        atol: o.tol.atol()[0],
+        h_max: o.h_max,
+        max_steps: o.max_steps,
+        ..Options::default()
+    };
+    let model = HybridPendulum::new(&cfg.pendulum, f.friction, f.drives.clone())
+        .map_err(|e| fail(UsageError(e.to_string()).into()))?;
+    let x0 = model.state_from_canonical(&cfg.y0);
+    let b0 = model.ledger(&x0).balance();
+    let p = model.pendulum();
+    let mut io_err: Option<io::Error> = None;
+    let (mut drift, mut rows, mut last_t) = (0.0f64, 0u64, None);
+    let mut row = Vec::with_capacity(COLUMNS.len() + JOINT_COLUMNS.len() + SENSOR_COLUMNS.len());
+    let rep = hybrid::run(
+        &model,
+        0.0,
+        x0,
+        cfg.t_end,
+        &Output::Every(cfg.dt),
+        &opts,
+        |r| {
+            let hybrid::Record::Sample(s) = r else {
+                return ControlFlow::Continue(());
+            };
+            let [t1, t2] = HybridPendulum::angles(&s.x);
+            let [w1, w2] = HybridPendulum::omegas(&s.x);
+            let [p1, p2] = p.momenta(t1, t2, w1, w2);
+            let pos = p.positions(&[t1, t2, p1, p2]);
+            let l = model.ledger(&s.x);
+            let tq = model.joint_torques(s.t, &s.x, s.mode);
+            row.clear();
+            row.extend([
+                s.t,
+                t1,
+                t2,
+                w1,
+                w2,
+                p1,
+                p2,
+                pos.elbow[0],
+                pos.elbow[1],
+                pos.tip[0],
+                pos.tip[1],
+                l.mechanical,
+            ]);
+            for j in 0..2 {
+                row.extend([mode_number(s.mode[j]), tq[j].total_friction(), s.x[2 + j]]);
+            }
+            row.extend([l.dissipated(), l.work(), l.balance()]);
+            drift = drift.max((l.balance() - b0).abs());
+            if f.sensors {
+                let se = model.sensors(s.t, &s.x, s.mode);
+                row.extend(se.alpha);
+                row.extend(se.pivot_force);
+                row.extend(se.elbow_force);
+                for t in se.torques {
+                    row.extend([t.drive, t.friction, t.constraint]);
+                }
+            }
+            rows += 1;
+            last_t = Some(s.t);
+            if let Err(e) = exp.row(&row) {
+                io_err = Some(e);
+                return ControlFlow::Break(());
+            }
+            ControlFlow::Continue(())
+        },
+    );
+    if let Some(e) = io_err {
+        return Err(Failed {
+            t: last_t,
+            error: e.into(),
+        });
+    }
+    let rep = rep.map_err(|e| Failed {
+        t: last_t,
+        error: anyhow::anyhow!("integration failed: {e}"),
+    })?;
+    Ok(Done {
+        summary: json!({
+            "method": cfg.method.name(),
+            "t_final": rep.t,
+            "steps": rep.stats.n_accept,
+            "rejected": rep.stats.n_reject,
+            "evaluations": rep.stats.n_eval,
+            "samples": rows,
+            "segments": rep.segments,
+            "switches": {"shoulder": rep.switches[0], "elbow": rep.switches[1]},
+            "final_mode": [rep.mode[0].name(), rep.mode[1].name()],
+            "energy_balance_initial": b0,
+            "energy_balance_drift_max": drift,
+        }),
+        line: format!(
+            "{} rtol={:e} atol={:e} with friction/drives: t = 0 .. {}, {} steps ({} rejected), {} evaluations, {} samples; \
+             {} switches (shoulder {}, elbow {}) in {} segments; final modes {}/{}; energy ledger drift max {:.3e} J",
+            cfg.method.name(),
+            opts.rtol,
+            opts.atol,
+            rep.t,
+            rep.stats.n_accept,
+            rep.stats.n_reject,
+            rep.stats.n_eval,
+            rows,
+            rep.switches[0] + rep.switches[1],
+            rep.switches[0],
+            rep.switches[1],
+            rep.segments,
+            rep.mode[0].name(),
+            rep.mode[1].name(),
+            drift
+        ),
+    })
 }
 
 /// True when the error is a closed output pipe (`dpend ... | head`): not a failure.

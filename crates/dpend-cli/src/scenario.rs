@@ -1,20 +1,18 @@
-//! From raw arguments (preset, scenario file, flags) to a checked run
-//! configuration. Flags override the file, which overrides the preset.
+//! The scenario: from a preset, a scenario file and the flags to a checked
+//! model (with its friction and drives), start and integrator. Every command
+//! goes through here. Flags override the file, which overrides the preset.
 
-use crate::cli::{MethodArg, ModelArg, ModelArgs, SimulateArgs, SolverArgs, StateArgs};
-use dpend::models::{preset, Link, ModelSpec, Pendulum, Preset, Start, DEFAULT_G, PRESETS};
+use crate::args::{
+    FrictionArgs, MethodArg, ModelArg, ModelArgs, ScenarioArgs, SolverArgs, StateArgs,
+};
+use crate::error::{usage, Num, UsageError};
+use dpend::models::{
+    preset, Drives, Friction, Joint, JointFriction, Link, ModelSpec, Pendulum, PivotMotion, Preset,
+    Start, Table, TorqueDrive, DEFAULT_G, PRESETS,
+};
 use dpend::ode::{dop853, Dopri5Options};
 use serde::Deserialize;
 use std::path::Path;
-
-/// A configuration problem: the user's input is wrong (exit code 2).
-#[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct UsageError(pub String);
-
-fn usage<T>(msg: impl Into<String>) -> Result<T, UsageError> {
-    Err(UsageError(msg.into()))
-}
 
 /// The scenario file (TOML).
 #[derive(Debug, Default, Deserialize)]
@@ -33,10 +31,10 @@ pub struct ScenarioFile {
     pub solver: FileSolver,
     /// `[friction]`.
     #[serde(default)]
-    pub friction: crate::friction::FileFriction,
+    pub friction: FileFriction,
     /// `[drive]`.
     #[serde(default)]
-    pub drive: crate::friction::FileDrive,
+    pub drive: FileDrive,
 }
 
 /// `[model]` of a scenario file.
@@ -162,6 +160,10 @@ struct Draft {
     step: Option<f64>,
     h_max: Option<f64>,
     max_steps: Option<u64>,
+    /// The layer that chose the method (0 preset, 1 file, 2 flags), if any.
+    method_from: Option<u8>,
+    /// The layers that set rtol, atol, step and h_max.
+    opt_from: [u8; 4],
 }
 
 fn over<T: Copy>(base: &mut Option<T>, top: Option<T>) {
@@ -212,7 +214,7 @@ impl Draft {
         model: &ModelArgs,
         state: &StateArgs,
         solver: &SolverArgs,
-        where_: &str,
+        (layer, where_): (u8, &str),
     ) -> Result<(), UsageError> {
         let kind = model.model;
         let (m, l) = ([model.m1, model.m2], [model.l1, model.l2]);
@@ -252,9 +254,20 @@ impl Draft {
         } else if has_p {
             self.motion = Some(Motion::Momenta(p.map(|v| v.unwrap_or(0.0))));
         }
+        if solver.method.is_some() {
+            self.method_from = Some(layer);
+        }
         over(&mut self.method, solver.method);
         over(&mut self.t_end, solver.t_end);
         over(&mut self.dt, solver.dt);
+        for (k, v) in [solver.rtol, solver.atol, solver.step, solver.h_max]
+            .into_iter()
+            .enumerate()
+        {
+            if v.is_some() {
+                self.opt_from[k] = layer;
+            }
+        }
         over(&mut self.rtol, solver.rtol);
         over(&mut self.atol, solver.atol);
         over(&mut self.step, solver.step);
@@ -290,33 +303,13 @@ impl Method {
     }
 }
 
-/// A checked simulation request.
-#[derive(Debug, Clone)]
-pub struct RunConfig {
-    /// Preset the run started from, if any.
-    pub preset: Option<&'static str>,
-    /// The pendulum.
-    pub pendulum: Pendulum,
-    /// Canonical initial state.
-    pub y0: [f64; 4],
-    /// End time.
-    pub t_end: f64,
-    /// Output spacing.
-    pub dt: f64,
-    /// Integrator.
-    pub method: Method,
-    /// Warnings to show the user.
-    pub warnings: Vec<String>,
-    /// Joint friction and drives, if any.
-    pub hybrid: Option<crate::friction::HybridSetup>,
-}
-
 fn positive(field: &str, v: f64) -> Result<f64, UsageError> {
     if v.is_finite() && v > 0.0 {
         Ok(v)
     } else {
         usage(format!(
-            "invalid value for `{field}`: {v} (must be a finite number > 0)"
+            "invalid value for `{field}`: {} (must be a finite number > 0)",
+            Num(v)
         ))
     }
 }
@@ -335,10 +328,25 @@ pub struct Sources<'a> {
     pub solver: &'a SolverArgs,
 }
 
+impl ScenarioArgs {
+    /// The layers for [`layered`], with `solver` as the command's solver flags.
+    pub fn sources<'a>(&'a self, solver: &'a SolverArgs) -> Sources<'a> {
+        Sources {
+            preset: &self.preset,
+            config: &self.config,
+            model: &self.model,
+            state: &self.state,
+            solver,
+        }
+    }
+}
+
 /// The layers merged: preset, then file, then flags.
 pub struct Layered {
     d: Draft,
     preset: Option<&'static Preset>,
+    /// The file's `[friction]` and `[drive]`.
+    file_forces: Option<(FileFriction, FileDrive)>,
     /// True when `t_end` was set by the file or a flag (not only the preset).
     t_end_explicit: bool,
 }
@@ -372,12 +380,12 @@ pub fn layered(src: &Sources<'_>) -> Result<Layered, UsageError> {
     let file_layer = file.as_ref().map(ScenarioFile::as_args);
     let layers = file_layer
         .iter()
-        .map(|(m, st, so)| (m, st, so, "scenario file"))
+        .map(|(m, st, so)| (m, st, so, (1, "scenario file")))
         .chain(std::iter::once((
             src.model,
             src.state,
             src.solver,
-            "command line",
+            (2, "command line"),
         )));
     let mut t_end_explicit = false;
     for (model, state, solver, where_) in layers {
@@ -387,6 +395,7 @@ pub fn layered(src: &Sources<'_>) -> Result<Layered, UsageError> {
     Ok(Layered {
         d,
         preset,
+        file_forces: file.map(|f| (f.friction, f.drive)),
         t_end_explicit,
     })
 }
@@ -478,6 +487,12 @@ impl Layered {
 
     /// The integrator, with `default_tol` for rtol and atol unless given.
     ///
+    /// A setting of another method than the chosen one is an error when it
+    /// comes from the layer that chose the method or one above it (the user
+    /// asked for both); from a layer below, it is irrelevant and dropped
+    /// (`--method rk4` over a file written for dopri5 takes none of the
+    /// file's tolerances).
+    ///
     /// # Errors
     /// A [`UsageError`] naming a bad option or one that does not apply.
     pub fn method(
@@ -486,8 +501,20 @@ impl Layered {
         default_tol: f64,
         allow_rk4: bool,
     ) -> Result<Method, UsageError> {
-        let d = &self.d;
+        let mut d = self.d.clone();
         let kind = d.method.unwrap_or(default);
+        let chosen_at = d.method_from.unwrap_or(0);
+        let adaptive = matches!(kind, MethodArg::Dopri5 | MethodArg::Dop853);
+        // rtol, atol, h_max belong to the adaptive methods; step to the fixed-step ones.
+        for (k, slot) in [&mut d.rtol, &mut d.atol, &mut d.step, &mut d.h_max]
+            .into_iter()
+            .enumerate()
+        {
+            let applies = (k == 2) != adaptive;
+            if !applies && d.opt_from[k] < chosen_at {
+                *slot = None;
+            }
+        }
         match kind {
             MethodArg::Dopri5 | MethodArg::Dop853 => {
                 if d.step.is_some() {
@@ -593,43 +620,224 @@ pub fn start_warnings(pendulum: &Pendulum, y0: &[f64; 4], preset: Option<&str>) 
     warnings
 }
 
-/// Build the `simulate` configuration from the layers.
-///
-/// # Errors
-/// A [`UsageError`] that names the offending field and its allowed range.
-pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
-    let l = layered(&args.scenario.sources(&args.solver))?;
-    let pendulum = l.pendulum()?;
-    let y0 = l.initial_state(&pendulum)?;
-    let t_end = l.t_end(true, 10.0)?;
-    let dt = l.dt()?;
-    if t_end / dt > 1e9 {
-        return usage(format!(
-            "`dt` = {dt} gives more than 1e9 samples over t_end = {t_end}; choose a larger dt"
-        ));
-    }
-    let method = l.method(MethodArg::Dopri5, 1e-10, true)?;
-    if let Method::Rk4(h) | Method::Gauss(h, _) = method {
-        if t_end / h > 1e10 {
-            return usage(format!(
-                "`step` = {h} needs more than 1e10 steps; choose a larger step"
-            ));
-        }
-    }
-    let warnings = start_warnings(&pendulum, &y0, l.preset_name());
-    let hybrid = crate::friction::setup(args, l.preset_name())?;
-    Ok(RunConfig {
-        preset: l.preset_name(),
-        pendulum,
-        y0,
-        t_end,
-        dt,
-        method,
-        warnings,
-        hybrid,
-    })
-}
-
 fn preset_exists(name: &str) -> bool {
     preset(name).is_some()
+}
+
+/// One joint of `[friction]`.
+#[derive(Debug, Default, Clone, Copy, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct FileJoint {
+    #[serde(default)]
+    pub damping: f64,
+    #[serde(default)]
+    pub kinetic: f64,
+    pub breakaway: Option<f64>,
+}
+
+/// `[friction]` of a scenario file.
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct FileFriction {
+    pub shoulder: Option<FileJoint>,
+    pub elbow: Option<FileJoint>,
+    pub smooth_width: Option<f64>,
+}
+
+/// `[drive]` of a scenario file (the flags' spellings).
+#[derive(Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct FileDrive {
+    pub shoulder: Option<String>,
+    pub elbow: Option<String>,
+    pub pivot: Option<String>,
+}
+
+/// The joint friction and drives of a run: the model's non-conservative part.
+#[derive(Debug, Clone)]
+pub struct Forces {
+    /// Friction.
+    pub friction: Friction,
+    /// Drives.
+    pub drives: Drives,
+    /// Sensor columns.
+    pub sensors: bool,
+}
+
+fn nums(
+    spec: &str,
+    what: &str,
+    n: std::ops::RangeInclusive<usize>,
+) -> Result<Vec<f64>, UsageError> {
+    let v: Result<Vec<f64>, _> = spec.split(',').map(|s| s.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if n.contains(&v.len()) => Ok(v),
+        _ => Err(UsageError(format!(
+            "invalid {what} `{spec}`: expected {} comma-separated numbers",
+            if n.start() == n.end() {
+                n.start().to_string()
+            } else {
+                format!("{} to {}", n.start(), n.end())
+            }
+        ))),
+    }
+}
+
+fn joint_friction(
+    joint: Joint,
+    b: f64,
+    k: f64,
+    s: Option<f64>,
+) -> Result<JointFriction, UsageError> {
+    JointFriction::for_joint(Some(joint), b, k, s.unwrap_or(k))
+        .map_err(|e| UsageError(e.to_string()))
+}
+
+fn parse_friction(joint: Joint, spec: &str) -> Result<JointFriction, UsageError> {
+    let v = nums(spec, &format!("--{}-friction", joint.name()), 3..=3)?;
+    joint_friction(joint, v[0], v[1], Some(v[2]))
+}
+
+fn parse_torque(joint: Joint, spec: &str) -> Result<TorqueDrive, UsageError> {
+    let what = format!("{} torque", joint.name());
+    let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
+    let err = |e: dpend::models::DriveError| UsageError(format!("{what}: {e}"));
+    match kind.trim() {
+        "none" => Ok(TorqueDrive::None),
+        "constant" => TorqueDrive::constant(nums(rest, &what, 1..=1)?[0]).map_err(err),
+        "sine" => {
+            let v = nums(rest, &what, 2..=3)?;
+            TorqueDrive::sine(v[0], v[1], v.get(2).copied().unwrap_or(0.0)).map_err(err)
+        }
+        "step" => {
+            let v = nums(rest, &what, 3..=3)?;
+            TorqueDrive::step(v[0], v[1], v[2]).map_err(err)
+        }
+        "table" => {
+            let text = std::fs::read_to_string(rest.trim()).map_err(|e| {
+                UsageError(format!("{what}: cannot read torque table {}: {e}", rest.trim()))
+            })?;
+            Table::from_csv(&text)
+                .map(TorqueDrive::Table)
+                .map_err(|e| UsageError(format!("{what}: {} {e}", rest.trim())))
+        }
+        _ => Err(UsageError(format!(
+            "invalid {what} `{spec}`: expected constant:T, sine:A,F[,PHASE], step:TIME,BEFORE,AFTER, table:FILE.csv or none"
+        ))),
+    }
+}
+
+fn parse_pivot(spec: &str) -> Result<PivotMotion, UsageError> {
+    let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
+    let err = |e: dpend::models::DriveError| UsageError(format!("pivot: {e}"));
+    match kind.trim() {
+        "fixed" => Ok(PivotMotion::Fixed),
+        "vertical" | "horizontal" => {
+            let v = nums(rest, "pivot motion", 2..=2)?;
+            if kind.trim() == "vertical" {
+                PivotMotion::vertical(v[0], v[1]).map_err(err)
+            } else {
+                PivotMotion::horizontal(v[0], v[1]).map_err(err)
+            }
+        }
+        _ => Err(UsageError(format!(
+            "invalid pivot motion `{spec}`: expected vertical:A,F, horizontal:A,F or fixed"
+        ))),
+    }
+}
+
+impl Layered {
+    /// The joint friction and drives from the preset, the scenario file and
+    /// the flags (in that order of precedence, lowest first); `None` when
+    /// there are none, i.e. the pendulum is the free, conservative one.
+    ///
+    /// # Errors
+    /// A [`UsageError`] naming the bad value.
+    pub fn forces(&self, fa: &FrictionArgs) -> Result<Option<Forces>, UsageError> {
+        let preset = self.preset_name();
+        let (mut friction, mut drives) = preset
+            .and_then(dpend::hybrid::presets::forces)
+            .unwrap_or_default();
+        let mut any = preset.and_then(dpend::hybrid::presets::forces).is_some();
+        let mut smooth = None;
+        if let Some((ff, fd)) = &self.file_forces {
+            for (j, fj) in [(Joint::Shoulder, ff.shoulder), (Joint::Elbow, ff.elbow)] {
+                if let Some(fj) = fj {
+                    friction.joints[j.index()] =
+                        joint_friction(j, fj.damping, fj.kinetic, fj.breakaway)?;
+                    any = true;
+                }
+            }
+            smooth = smooth.or(ff.smooth_width);
+            for (j, spec) in [(Joint::Shoulder, &fd.shoulder), (Joint::Elbow, &fd.elbow)] {
+                if let Some(s) = spec {
+                    drives.torque[j.index()] = parse_torque(j, s)?;
+                    any = true;
+                }
+            }
+            if let Some(s) = &fd.pivot {
+                drives.pivot = parse_pivot(s)?;
+                any = true;
+            }
+        }
+        for (j, spec) in [
+            (Joint::Shoulder, &fa.shoulder_friction),
+            (Joint::Elbow, &fa.elbow_friction),
+        ] {
+            if let Some(s) = spec {
+                friction.joints[j.index()] = parse_friction(j, s)?;
+                any = true;
+            }
+        }
+        for (j, spec) in [
+            (Joint::Shoulder, &fa.shoulder_torque),
+            (Joint::Elbow, &fa.elbow_torque),
+        ] {
+            if let Some(s) = spec {
+                drives.torque[j.index()] = parse_torque(j, s)?;
+                any = true;
+            }
+        }
+        if let Some(s) = &fa.pivot {
+            drives.pivot = parse_pivot(s)?;
+            any = true;
+        }
+        smooth = fa.smooth_friction.or(smooth);
+        if let Some(w) = smooth {
+            friction = friction.smooth(w).map_err(|e| UsageError(e.to_string()))?;
+            any = true;
+        }
+        if fa.sensors {
+            any = true;
+        }
+        Ok(any.then_some(Forces {
+            friction,
+            drives,
+            sensors: fa.sensors,
+        }))
+    }
+
+    /// For the analyses of the free pendulum: refuse a scenario whose preset
+    /// or file adds joint friction or drives (which `command` would ignore).
+    ///
+    /// # Errors
+    /// A [`UsageError`] saying where the forces come from.
+    pub fn require_free(&self, command: &str) -> Result<(), UsageError> {
+        if self.forces(&FrictionArgs::default())?.is_some() {
+            let from = match self.preset_name() {
+                Some(p) if dpend::hybrid::presets::forces(p).is_some() => {
+                    format!("the preset `{p}`")
+                }
+                _ => "the scenario file's [friction]/[drive]".to_string(),
+            };
+            return usage(format!(
+                "{from} adds joint friction or drives, but `dpend {command}` analyses the free, \
+                 conservative pendulum; use `dpend simulate` or `dpend plot stiction` for it"
+            ));
+        }
+        Ok(())
+    }
 }
