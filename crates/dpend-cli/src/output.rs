@@ -218,7 +218,19 @@ impl Staged {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => std::path::PathBuf::from("."),
         };
-        let tmp = tempfile::NamedTempFile::new_in(&dir)
+        let mut builder = tempfile::Builder::new();
+        // A finished file gets the mode every other tool gives a new file:
+        // 0666 less the umask (0644 under umask 022), not the private 0600
+        // of a temporary file.
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let tmp = builder
+            .prefix(".dpend-")
+            .suffix(".tmp")
+            .tempfile_in(&dir)
             .with_context(|| format!("cannot create a file in {}", dir.display()))?;
         Ok(Staged {
             path: path.to_path_buf(),

@@ -471,6 +471,16 @@ impl Layered {
         .map_err(|e| UsageError(e.to_string()))
     }
 
+    /// The initial angular velocities exactly as given (in rad/s), when the
+    /// start was given by velocities rather than momenta: the first sample
+    /// shows these, not their round trip through the momenta.
+    pub fn initial_velocities(&self) -> Option<[f64; 2]> {
+        match self.d.motion.unwrap_or(Motion::Omega([0.0, 0.0])) {
+            Motion::Omega(w) => Some(w),
+            Motion::Momenta(_) => None,
+        }
+    }
+
     /// End time: the layers' value if a file or flag set it, else the
     /// preset's if `use_preset`, else `default`.
     ///

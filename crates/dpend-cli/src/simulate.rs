@@ -50,6 +50,8 @@ pub struct RunConfig {
     pub forces: Option<Forces>,
     /// Canonical initial state.
     pub y0: [f64; 4],
+    /// The initial velocities as given, if the start was given by them.
+    pub omega0: Option<[f64; 2]>,
     /// End time.
     pub t_end: f64,
     /// Output spacing.
@@ -96,6 +98,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
     Ok(RunConfig {
         preset: l.preset_name(),
         warnings: start_warnings(&pendulum, &y0, l.preset_name()),
+        omega0: l.initial_velocities(),
         pendulum,
         forces,
         y0,
@@ -207,7 +210,12 @@ fn run_free(cfg: &RunConfig, exp: &mut dyn Exporter) -> Result<Done, Failed> {
         // A failed write (e.g. a closed pipe) stops the run at once.
         let mut sink = |r: &Record<4>| {
             if let Record::Sample { t, y } = r {
-                let rw = row(&p, *t, y);
+                let mut rw = row(&p, *t, y);
+                if let (0, Some(w)) = (rows, cfg.omega0) {
+                    // The start as given (3, not 2.9999999999999996 from p).
+                    rw[3] = w[0];
+                    rw[4] = w[1];
+                }
                 let d = (rw[11] - h0) / scale;
                 max_drift = max_drift.max(d.abs());
                 final_drift = d;
@@ -329,7 +337,11 @@ fn run_forced(cfg: &RunConfig, f: &Forces, exp: &mut dyn Exporter) -> Result<Don
     };
     let model = HybridPendulum::new(&cfg.pendulum, f.friction, f.drives.clone())
         .map_err(|e| fail(UsageError(e.to_string()).into()))?;
-    let x0 = model.state_from_canonical(&cfg.y0);
+    let x0 = match cfg.omega0 {
+        // The automaton's state is (θ, ω): start from the velocities as given.
+        Some(w) => HybridPendulum::state([cfg.y0[0], cfg.y0[1]], w),
+        None => model.state_from_canonical(&cfg.y0),
+    };
     let b0 = model.ledger(&x0).balance();
     let p = model.pendulum();
     let mut io_err: Option<io::Error> = None;

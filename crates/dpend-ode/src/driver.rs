@@ -11,6 +11,7 @@ use std::ops::ControlFlow;
 use crate::{
     error::OdeError,
     event::{brent, Event, EventHit},
+    grid::Grid,
     stats::Stats,
     stepper::{StepStatus, Stepper},
 };
@@ -118,11 +119,12 @@ fn check_output(out: &Output, t0: f64, t_end: f64) -> Result<(), OdeError> {
 /// Output times in order, generated lazily.
 struct Schedule<'o> {
     out: &'o Output,
-    t0: f64,
     t_end: f64,
     dir: f64,
     k: usize,
     done_end: bool,
+    /// The times of [`Output::Every`].
+    grid: Option<Grid>,
 }
 
 impl Schedule<'_> {
@@ -131,8 +133,8 @@ impl Schedule<'_> {
         match self.out {
             Output::Steps | Output::End => None,
             Output::At(ts) => ts.get(self.k).copied(),
-            Output::Every(dt) => {
-                let t = self.t0 + self.dir * (self.k as f64) * dt;
+            Output::Every(_) => {
+                let t = self.every(self.k);
                 if (t - self.t_end) * self.dir < 0.0 {
                     Some(t)
                 } else if !self.done_end {
@@ -144,9 +146,14 @@ impl Schedule<'_> {
         }
     }
 
+    /// The `k`-th time of [`Output::Every`]: exact to its decimal step.
+    fn every(&self, k: usize) -> f64 {
+        self.grid.map_or(f64::NAN, |g| g.at(k as u64))
+    }
+
     fn advance(&mut self) {
-        if let Output::Every(dt) = self.out {
-            let t = self.t0 + self.dir * (self.k as f64) * dt;
+        if let Output::Every(_) = self.out {
+            let t = self.every(self.k);
             if (t - self.t_end) * self.dir >= 0.0 {
                 self.done_end = true;
             }
@@ -199,11 +206,14 @@ where
     let dir = if t_end >= t0 { 1.0 } else { -1.0 };
     let mut sched = Schedule {
         out: output,
-        t0,
         t_end,
         dir,
         k: 0,
         done_end: false,
+        grid: match output {
+            Output::Every(dt) => Some(Grid::new(t0, *dt, dir)),
+            _ => None,
+        },
     };
     let mut g_prev: Vec<f64> = events.iter().map(|e| e.eval(t0, stepper.y())).collect();
     let mut pending: Vec<Record<N>> = Vec::new();

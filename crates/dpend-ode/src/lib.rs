@@ -55,6 +55,7 @@ pub mod driver;
 pub mod error;
 pub mod event;
 pub mod gauss;
+pub mod grid;
 pub mod jacobian;
 pub mod rk4;
 pub mod setup;
@@ -70,6 +71,7 @@ pub use driver::{integrate, integrate_until, solve, Output, Record, RunReport, S
 pub use error::OdeError;
 pub use event::{brent, Direction, Event, EventHit};
 pub use gauss::{Gauss, GaussOrder};
+pub use grid::Grid;
 pub use jacobian::Jacobian;
 pub use rk4::Rk4;
 pub use stats::Stats;

@@ -13,7 +13,10 @@ fn every_dt_samples_exact_times_from_dense_output() {
     let sol = solve(&mut s, &Output::Every(0.1), &[]).expect("solve");
     assert_eq!(sol.t.len(), 101);
     for (k, (t, y)) in sol.t.iter().zip(&sol.y).enumerate() {
-        assert_eq!(*t, k as f64 * 0.1);
+        // k·dt exact to the decimal step: the double nearest k/10
+        // (`k as f64 * 0.1` would give 0.30000000000000004 at k = 3).
+        let decimal: f64 = format!("{}.{}", k / 10, k % 10).parse().expect("decimal");
+        assert_eq!(*t, decimal);
         assert!(dist(y, &oscillator_exact(*t)) < 1e-10, "t = {t}");
     }
     assert_eq!(*sol.t.last().expect("last"), 10.0);
