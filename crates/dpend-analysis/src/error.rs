@@ -30,9 +30,16 @@ pub(crate) fn invalid<T>(
     value: impl ToString,
     allowed: &'static str,
 ) -> Result<T, AnalysisError> {
+    // A float's `Display` never uses an exponent (1e-300 prints as 300
+    // digits); long numerals are shown compactly, exact to the last digit.
+    let text = value.to_string();
+    let value = match text.parse::<f64>() {
+        Ok(v) if text.len() > 20 => dpend_ode::Num(v).to_string(),
+        _ => text,
+    };
     Err(AnalysisError::InvalidOption {
         field,
-        value: value.to_string(),
+        value,
         allowed,
     })
 }

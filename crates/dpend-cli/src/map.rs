@@ -4,7 +4,7 @@
 //! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
 use crate::args::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
-use crate::error::UsageError;
+use crate::error::{Num, UsageError};
 use crate::output::Staged;
 use crate::scenario::{layered, Sources};
 use clap::{Args, ValueEnum};
@@ -276,7 +276,7 @@ fn map_method(s: &SolverArgs) -> Result<Method, UsageError> {
             ("atol", Method::Dopri5 { atol, .. }) => ("atol", atol),
             (_, Method::Dopri5 { rtol, .. }) => ("rtol", rtol),
         };
-        return usage(format!("`{flag}` = {value}: {allowed}"));
+        return usage(format!("`{flag}` = {}: {allowed}", Num(value)));
     }
     Ok(method)
 }

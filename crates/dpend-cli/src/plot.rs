@@ -1,7 +1,7 @@
 //! `dpend plot KIND` and `dpend animate`: pictures and animations (dpend-plot).
 
 use crate::args::{FrictionArgs, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
-use crate::error::UsageError;
+use crate::error::{Num, UsageError};
 use crate::scenario::{layered, start_warnings, Layered};
 use clap::{Args, ValueEnum};
 use dpend::analysis::linearize::{linearization_error, LinErrOptions};
@@ -509,7 +509,8 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             if let Some(f) = args.f_max {
                 if !(f.is_finite() && f > 0.0) {
                     return Err(usage(format!(
-                        "invalid value for `f_max`: {f} (must be > 0)"
+                        "invalid value for `f_max`: {} (must be > 0)",
+                        Num(f)
                     )));
                 }
             }
@@ -658,7 +659,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     if !(spread.is_finite() && spread > 0.0) {
         return Err(usage(format!(
             "invalid value for `spread`: {} (must be a finite number > 0)",
-            args.spread
+            Num(args.spread)
         )));
     }
     let solver = SolverArgs {

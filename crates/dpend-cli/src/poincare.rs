@@ -255,7 +255,8 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         })?;
         if !args.quiet {
             eprintln!(
-                "fixed-energy map at E = {e}: {} of {} seeds inside the allowed region, {} crossings ({})",
+                "fixed-energy map at E = {}: {} of {} seeds inside the allowed region, {} crossings ({})",
+                crate::error::Num(e),
                 result.seeds.len(),
                 seeds.len(),
                 result.crossings.len(),

@@ -273,7 +273,7 @@ fn run_free(cfg: &RunConfig, exp: &mut dyn Exporter) -> Result<Done, Failed> {
         line: format!(
             "{}{tol}: t = 0 .. {}, {} steps ({} rejected), {} evaluations, {} samples; relative energy drift: max {:.3e}, final {:.3e}",
             cfg.method.name(),
-            rep.t,
+            Num(rep.t),
             st.n_accept,
             st.n_reject,
             st.n_eval,
@@ -432,7 +432,7 @@ fn run_forced(cfg: &RunConfig, f: &Forces, exp: &mut dyn Exporter) -> Result<Don
             cfg.method.name(),
             opts.rtol,
             opts.atol,
-            rep.t,
+            Num(rep.t),
             rep.stats.n_accept,
             rep.stats.n_reject,
             rep.stats.n_eval,

@@ -18,7 +18,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum DriveError {
     /// A parameter is outside its allowed range.
-    #[error("invalid drive parameter `{field}` = {value}: {allowed}")]
+    #[error("invalid drive parameter `{field}` = {}: {allowed}", dpend_ode::Num(*.value))]
     InvalidParameter {
         /// The parameter's name.
         field: &'static str,

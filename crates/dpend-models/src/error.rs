@@ -6,7 +6,7 @@ use thiserror::Error;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ModelError {
     /// A parameter is outside its allowed range.
-    #[error("invalid parameter `{field}` = {value}: {allowed}")]
+    #[error("invalid parameter `{field}` = {}: {allowed}", dpend_ode::Num(*.value))]
     InvalidParameter {
         /// The parameter's name (`m1`, `l2`, `c1`, `i2`, `g`, ...).
         field: &'static str,
@@ -31,7 +31,7 @@ pub enum ModelError {
         j2: f64,
     },
     /// A state component is not finite.
-    #[error("invalid state `{field}` = {value}: must be a finite number")]
+    #[error("invalid state `{field}` = {}: must be a finite number", dpend_ode::Num(*.value))]
     InvalidState {
         /// The component's name (`theta1`, `omega2`, `p1`, ...).
         field: &'static str,

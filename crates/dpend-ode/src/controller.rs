@@ -91,7 +91,7 @@ impl PiController {
         let bad = |field, v: f64, allowed| {
             Err(OdeError::InvalidOption {
                 field,
-                value: v.to_string(),
+                value: crate::Num(v).to_string(),
                 allowed,
             })
         };

@@ -88,7 +88,7 @@ fn check_output(out: &Output, t0: f64, t_end: f64) -> Result<(), OdeError> {
     match out {
         Output::Every(dt) if !(dt.is_finite() && *dt > 0.0) => Err(OdeError::InvalidOption {
             field: "dt",
-            value: dt.to_string(),
+            value: crate::Num(*dt).to_string(),
             allowed: "output spacing must be finite and > 0",
         }),
         Output::At(ts) => {
@@ -98,14 +98,14 @@ fn check_output(out: &Output, t0: f64, t_end: f64) -> Result<(), OdeError> {
                 if !(t >= lo && t <= hi) {
                     return Err(OdeError::InvalidOption {
                         field: "output times",
-                        value: t.to_string(),
+                        value: crate::Num(t).to_string(),
                         allowed: "must lie inside [t0, t_end]",
                     });
                 }
                 if i > 0 && (t - ts[i - 1]) * dir < 0.0 {
                     return Err(OdeError::InvalidOption {
                         field: "output times",
-                        value: t.to_string(),
+                        value: crate::Num(t).to_string(),
                         allowed: "must be monotone in the direction of integration",
                     });
                 }

@@ -60,7 +60,7 @@ pub(crate) fn check_finite(field: &'static str, v: f64) -> Result<(), OdeError> 
     } else {
         Err(OdeError::InvalidOption {
             field,
-            value: v.to_string(),
+            value: crate::Num(v).to_string(),
             allowed: "must be a finite number",
         })
     }

@@ -68,7 +68,7 @@ impl<S: System<N>, const N: usize> Rk4<S, N> {
         if h <= 0.0 {
             return Err(OdeError::InvalidOption {
                 field: "h",
-                value: h.to_string(),
+                value: crate::Num(h).to_string(),
                 allowed: "must be > 0",
             });
         }

@@ -34,7 +34,7 @@ fn positive(field: &'static str, h: f64, allowed: &'static str) -> Result<f64, O
     if h <= 0.0 {
         return Err(OdeError::InvalidOption {
             field,
-            value: h.to_string(),
+            value: crate::Num(h).to_string(),
             allowed,
         });
     }

@@ -35,14 +35,14 @@ impl<const N: usize> Tolerance<N> {
             if !(r.is_finite() && (0.0..1.0).contains(&r)) {
                 return Err(OdeError::InvalidOption {
                     field: "rtol",
-                    value: r.to_string(),
+                    value: crate::Num(r).to_string(),
                     allowed: "must be finite, >= 0 and < 1",
                 });
             }
             if !(a.is_finite() && a >= 0.0) {
                 return Err(OdeError::InvalidOption {
                     field: "atol",
-                    value: a.to_string(),
+                    value: crate::Num(a).to_string(),
                     allowed: "must be finite and >= 0",
                 });
             }
