@@ -49,31 +49,31 @@ pub struct ModelArgs {
     /// Model: point masses on massless rods, uniform rods, or general rigid links (then also --c1 --c2 --i1 --i2).
     #[arg(long, value_enum)]
     pub model: Option<ModelArg>,
-    /// Mass of link 1 (or bob 1), kg, > 0 [default 1].
+    /// Mass of link 1 (or bob 1), kg, > 0 [default: 1].
     #[arg(long)]
     pub m1: Option<f64>,
-    /// Mass of link 2 (or bob 2), kg, > 0 [default 1].
+    /// Mass of link 2 (or bob 2), kg, > 0 [default: 1].
     #[arg(long)]
     pub m2: Option<f64>,
-    /// Length of link 1 (pivot to elbow), m, > 0 [default 1].
+    /// Length of link 1 (pivot to elbow), m, > 0 [default: 1].
     #[arg(long)]
     pub l1: Option<f64>,
-    /// Length of link 2 (elbow to tip), m, > 0 [default 1].
+    /// Length of link 2 (elbow to tip), m, > 0 [default: 1].
     #[arg(long)]
     pub l2: Option<f64>,
-    /// Gravity, m/s², >= 0 [default 9.81].
+    /// Gravity, m/s², >= 0 [default: 9.81].
     #[arg(long)]
     pub g: Option<f64>,
-    /// Rigid links: centre of mass of link 1, distance from the pivot, m [default l1].
+    /// Rigid links: centre of mass of link 1, distance from the pivot, m [default: l1].
     #[arg(long)]
     pub c1: Option<f64>,
-    /// Rigid links: centre of mass of link 2, distance from the elbow, m [default l2].
+    /// Rigid links: centre of mass of link 2, distance from the elbow, m [default: l2].
     #[arg(long)]
     pub c2: Option<f64>,
-    /// Rigid links: inertia of link 1 about its centre of mass, kg m², >= 0 [default 0].
+    /// Rigid links: inertia of link 1 about its centre of mass, kg m², >= 0 [default: 0].
     #[arg(long)]
     pub i1: Option<f64>,
-    /// Rigid links: inertia of link 2 about its centre of mass, kg m², >= 0 [default 0].
+    /// Rigid links: inertia of link 2 about its centre of mass, kg m², >= 0 [default: 0].
     #[arg(long)]
     pub i2: Option<f64>,
 }
@@ -99,10 +99,10 @@ pub struct StateArgs {
     /// Initial angle of link 2 from the downward vertical, rad (degrees with --degrees).
     #[arg(long)]
     pub theta2: Option<f64>,
-    /// Initial angular velocity of link 1, rad/s (deg/s with --degrees) [default 0].
+    /// Initial angular velocity of link 1, rad/s (deg/s with --degrees) [default: 0].
     #[arg(long, conflicts_with_all = ["p1", "p2"])]
     pub omega1: Option<f64>,
-    /// Initial angular velocity of link 2, rad/s (deg/s with --degrees) [default 0].
+    /// Initial angular velocity of link 2, rad/s (deg/s with --degrees) [default: 0].
     #[arg(long, conflicts_with_all = ["p1", "p2"])]
     pub omega2: Option<f64>,
     /// Initial canonical momentum of link 1, kg m²/s (not affected by --degrees).
@@ -119,28 +119,28 @@ pub struct StateArgs {
 /// The integrator.
 #[derive(Debug, Args, Default, Clone)]
 pub struct SolverArgs {
-    /// End time, s, > 0 [simulate: the preset's, else 10; poincare: 1000 for one orbit, 10000 for a map].
+    /// End time of the integration, s, > 0.
     #[arg(long)]
     pub t_end: Option<f64>,
-    /// Spacing of the output samples, s, > 0 (taken from dense output; does not shorten steps) [preset's, else 0.01].
+    /// Spacing of the output samples, s, > 0 (from the dense output; it never shortens the steps).
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Integrator [simulate: dopri5; poincare: dop853; map: rk4 (map takes rk4, gauss4, dopri5)].
+    /// Integrator.
     #[arg(long, value_enum)]
     pub method: Option<MethodArg>,
-    /// Relative tolerance (dopri5, dop853), in [0, 1) [simulate: 1e-10; poincare: 1e-11; map: 1e-9].
+    /// Relative tolerance of the adaptive methods (dopri5, dop853), in [0, 1).
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance (dopri5, dop853), >= 0 [simulate: 1e-10; poincare: 1e-11; map: 1e-9].
+    /// Absolute tolerance of the adaptive methods (dopri5, dop853), >= 0.
     #[arg(long)]
     pub atol: Option<f64>,
-    /// Fixed step size (rk4, gauss4, gauss6), s, > 0 [default 1e-3 for rk4, 1e-2 for gauss4/gauss6; map: 1e-2].
+    /// Fixed step of rk4, gauss4 and gauss6, s, > 0.
     #[arg(long)]
     pub step: Option<f64>,
-    /// Largest step size (dopri5, dop853), s, > 0 [default: none].
+    /// Largest step of the adaptive methods, s, > 0 [default: none].
     #[arg(long)]
     pub h_max: Option<f64>,
-    /// Most step attempts before giving up, >= 1 [default 1e8].
+    /// Most step attempts before giving up, >= 1 [default: 1e8].
     #[arg(long)]
     pub max_steps: Option<u64>,
 }
@@ -198,3 +198,13 @@ pub struct FrictionArgs {
     #[arg(long)]
     pub sensors: bool,
 }
+
+/// The fixed-energy Poincaré map's defaults, shared by `dpend poincare
+/// --energy` and `dpend plot poincare --energy`: seeds of the other angle.
+pub const MAP_SEED_ANGLE: &str = "-3:3:11";
+/// … seeds of its angular velocity.
+pub const MAP_SEED_OMEGA: &str = "-6:6:11";
+/// … crossings per orbit.
+pub const MAP_MAX_CROSSINGS: usize = 500;
+/// … end time of each orbit, s.
+pub const MAP_T_END: f64 = 10_000.0;

@@ -8,33 +8,45 @@ use dpend::analysis::classify::{classify, ClassifyOptions};
 use dpend::analysis::AnalysisError;
 use serde_json::json;
 
+/// The output of a command whose normal output is text for people.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TextFormat {
+    /// Lines for people.
+    Text,
+    /// One JSON document.
+    Json,
+}
+
 /// `dpend classify`.
 #[derive(Debug, Args)]
 pub struct ClassifyArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub scenario: ScenarioArgs,
-    /// Length of the orbit (and the Lyapunov averaging time), s, >= 20 [default 500].
-    #[arg(long)]
-    pub duration: Option<f64>,
-    /// Integrator [default dop853].
-    #[arg(long, value_enum)]
-    pub integrator: Option<IntegratorArg>,
-    /// Relative tolerance [default 1e-10].
+    /// End time: the length of the orbit (and the Lyapunov averaging time), s, >= 20 [default: 500]. (Also `--duration`.)
+    #[arg(long, alias = "duration")]
+    pub t_end: Option<f64>,
+    /// Integrator: dopri5 or dop853 [default: dop853]. (Also `--integrator`.)
+    #[arg(long, alias = "integrator", value_enum)]
+    pub method: Option<IntegratorArg>,
+    /// Relative tolerance [default: 1e-10].
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance [default 1e-10].
+    /// Absolute tolerance [default: 1e-10].
     #[arg(long)]
     pub atol: Option<f64>,
-    /// Print the evidence as JSON instead of text.
-    #[arg(long)]
+    /// Output format: the verdict and its reasons as text, or everything as JSON.
+    #[arg(long, value_enum, default_value_t = TextFormat::Text)]
+    pub format: TextFormat,
+    /// The old spelling of --format json.
+    #[arg(long, hide = true)]
     pub json: bool,
 }
 
 /// `dpend classify`: the verdict on stdout, then the evidence, one line each.
 pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
     let solver = SolverArgs {
-        method: args.integrator.map(|m| match m {
+        method: args.method.map(|m| match m {
             IntegratorArg::Dopri5 => MethodArg::Dopri5,
             IntegratorArg::Dop853 => MethodArg::Dop853,
         }),
@@ -50,7 +62,7 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
         eprintln!("warning: {w}");
     }
     let opts = ClassifyOptions {
-        duration: args.duration.unwrap_or(ClassifyOptions::default().duration),
+        duration: args.t_end.unwrap_or(ClassifyOptions::default().duration),
         integrator: l.integrator(1e-10)?,
         ..ClassifyOptions::default()
     };
@@ -58,7 +70,7 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
         AnalysisError::InvalidOption { .. } => anyhow::Error::from(UsageError(e.to_string())),
         other => other.into(),
     })?;
-    if args.json {
+    if args.json || args.format == TextFormat::Json {
         let e = &c.evidence;
         let v = json!({
             "motion": c.motion.name(),

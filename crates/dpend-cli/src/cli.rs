@@ -24,6 +24,12 @@ pub enum Command {
     /// Values are layered: flags override the scenario file (--config), which
     /// overrides the preset (--preset or the file's `preset = "..."`).
     #[command(allow_negative_numbers = true)]
+    #[command(mut_arg("t_end", |a| a.help("End time of the integration, s, > 0 [default: the preset's, else 10].")))]
+    #[command(mut_arg("dt", |a| a.help("Spacing of the output rows, s, > 0 (from the dense output; it never shortens the steps) [default: the preset's, else 0.01].")))]
+    #[command(mut_arg("method", |a| a.help("Integrator [default: dopri5].")))]
+    #[command(mut_arg("rtol", |a| a.help("Relative tolerance of dopri5 and dop853, in [0, 1) [default: 1e-10].")))]
+    #[command(mut_arg("atol", |a| a.help("Absolute tolerance of dopri5 and dop853, >= 0 [default: 1e-10].")))]
+    #[command(mut_arg("step", |a| a.help("Fixed step of rk4, gauss4 and gauss6, s, > 0 [default: 1e-3 for rk4, 1e-2 for gauss4 and gauss6].")))]
     Simulate(crate::simulate::SimulateArgs),
     /// Poincaré section of one orbit, or a fixed-energy map of many orbits (--energy).
     ///
@@ -33,6 +39,12 @@ pub enum Command {
     /// integrated in parallel. Output rows: orbit id, crossing time, the state,
     /// its energy, and the projected point (x, y).
     #[command(allow_negative_numbers = true)]
+    #[command(mut_arg("t_end", |a| a.help("End time of each orbit, s, > 0 [default: 1000 for one orbit, 10000 for a map].")))]
+    #[command(mut_arg("dt", |a| a.hide(true)))]
+    #[command(mut_arg("step", |a| a.hide(true)))]
+    #[command(mut_arg("method", |a| a.help("Integrator: dopri5 or dop853 [default: dop853].").hide_possible_values(true)))]
+    #[command(mut_arg("rtol", |a| a.help("Relative tolerance, in [0, 1) [default: 1e-11].")))]
+    #[command(mut_arg("atol", |a| a.help("Absolute tolerance, >= 0 [default: 1e-11].")))]
     Poincare(crate::poincare::PoincareArgs),
     /// Lyapunov exponents: the largest (Benettin), the paper's separation fit (§5.4), or the spectrum.
     ///
@@ -51,14 +63,28 @@ pub enum Command {
     /// Error of the linear model: nonlinear vs exact linear motion from small deflections (CSV/JSON).
     #[command(allow_negative_numbers = true)]
     Linerr(crate::linearize::LinerrArgs),
-    /// Draw a picture (PNG or SVG by the extension of --output): trace, timeseries, phase, poincare, lyapunov, spectrum, linerr.
+    /// Draw a picture (PNG or SVG by the extension of --output): trace, timeseries, phase, poincare, lyapunov, spectrum, linerr, stiction.
     #[command(allow_negative_numbers = true)]
+    #[command(mut_arg("t_end", |a| a.help("End time, s, > 0 [default: trace, timeseries, phase, stiction: the preset's, else 25; poincare: 1000 (a map: 10000); lyapunov: 30; spectrum: 200; linerr: 10].")))]
+    #[command(mut_arg("dt", |a| a.help("Spacing of the samples drawn, s, > 0 [default: the preset's, else 0.01].")))]
+    #[command(mut_arg("step", |a| a.hide(true)))]
+    #[command(mut_arg("method", |a| a.help("Integrator: dopri5 or dop853 [default: dop853].").hide_possible_values(true)))]
+    #[command(mut_arg("rtol", |a| a.help("Relative tolerance, in [0, 1) [default: 1e-10; poincare: 1e-11].")))]
+    #[command(mut_arg("atol", |a| a.help("Absolute tolerance, >= 0 [default: 1e-10; poincare: 1e-11].")))]
     Plot(crate::plot::PlotArgs),
     /// Animate the pendulum (or an ensemble of close starts) to GIF, or MP4/WebM with ffmpeg.
     #[command(allow_negative_numbers = true)]
     Animate(crate::plot::AnimateArgs),
     /// A map over a grid of starts or parameters (flip time, FTLE, energy error, final state), or a fixed-energy Poincaré map (the first K section crossings of seeds on the section), to NPY + JSON.
     #[command(allow_negative_numbers = true)]
+    #[command(mut_arg("t_end", |a| a.help("End time of every member, s, > 0 [default: 10, and 1000 for `dpend map poincare`].")))]
+    #[command(mut_arg("dt", |a| a.hide(true)))]
+    #[command(mut_arg("method", |a| a.help("Integrator: rk4, gauss4 (gl4) or dopri5 [default: rk4].").hide_possible_values(true)))]
+    #[command(mut_arg("rtol", |a| a.help("Relative tolerance of dopri5, in (0, 1) [default: 1e-9].")))]
+    #[command(mut_arg("atol", |a| a.help("Absolute tolerance of dopri5, >= 0 [default: 1e-9].")))]
+    #[command(mut_arg("step", |a| a.help("Fixed step of rk4 and gauss4, s, > 0 [default: 1e-2].")))]
+    #[command(mut_arg("h_max", |a| a.hide(true)))]
+    #[command(mut_arg("max_steps", |a| a.hide(true)))]
     Map(crate::map::MapArgs),
     /// Join `dpend map --shard K/N` parts into the map a single run gives, bit for bit.
     Merge(crate::map::MergeArgs),

@@ -95,19 +95,19 @@ pub struct LinearizeArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
-    /// The equilibrium to linearize about [default down-down].
+    /// The equilibrium to linearize about.
     #[arg(long, value_enum, default_value_t = AboutArg::DownDown)]
     pub about: AboutArg,
-    /// Angle coordinates of the state vector [default absolute].
+    /// Angle coordinates of the state vector.
     #[arg(long, value_enum, default_value_t = CoordinatesArg::Absolute)]
     pub coordinates: CoordinatesArg,
-    /// List the elbow's coordinate first: (q2, q1, q2', q1') [default off].
+    /// List the elbow's coordinate first: (q2, q1, q2', q1') [default: off].
     #[arg(long)]
     pub elbow_first: bool,
-    /// Joint torques as inputs (B; C = I, D = 0) [default none].
+    /// Joint torques as inputs (B; C = I, D = 0).
     #[arg(long, value_enum, default_value_t = InputArg::None)]
     pub input: InputArg,
-    /// Output format [default text].
+    /// Output format.
     #[arg(long, value_enum, default_value_t = LinFormat::Text)]
     pub format: LinFormat,
 }
@@ -124,28 +124,28 @@ pub struct LinerrArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
-    /// Deflections of the joint, comma-separated, rad (degrees with --degrees), e.g. 2,5.
+    /// Deflections of the joint, comma-separated, rad (degrees with --degrees) [default: 2°,5°, the paper's].
     #[arg(long, value_name = "D1,D2,...", allow_hyphen_values = true)]
-    pub deflect: String,
+    pub deflect: Option<String>,
     /// Read --deflect in degrees.
     #[arg(long, visible_alias = "deg")]
     pub degrees: bool,
-    /// The deflected joint [default shoulder].
+    /// The deflected joint.
     #[arg(long, value_enum, default_value_t = JointArg::Shoulder)]
     pub joint: JointArg,
-    /// The equilibrium linearized about and deflected from [default down-down].
+    /// The equilibrium linearized about and deflected from.
     #[arg(long, value_enum, default_value_t = AboutArg::DownDown)]
     pub about: AboutArg,
-    /// End time, s, > 0 [default 10].
+    /// End time, s, > 0 [default: 10].
     #[arg(long)]
     pub t_end: Option<f64>,
-    /// Spacing of the series, s, > 0 [default 0.01].
+    /// Spacing of the series, s, > 0 [default: 0.01].
     #[arg(long)]
     pub dt: Option<f64>,
-    /// Relative and absolute tolerance of DOP853 for the nonlinear model, in (0, 1) [default 1e-12].
+    /// Relative and absolute tolerance of DOP853 for the nonlinear model, in (0, 1) [default: 1e-12].
     #[arg(long)]
     pub tol: Option<f64>,
-    /// Output format [default csv].
+    /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     pub format: Format,
     /// Write the data here instead of stdout (written whole or not at all).
@@ -450,7 +450,10 @@ fn parse_list(s: &str, degrees: bool) -> Result<Vec<f64>, UsageError> {
 /// `dpend linerr`.
 pub fn linerr(args: &LinerrArgs) -> anyhow::Result<()> {
     let (layers, p) = model_only(&args.preset, &args.config, &args.model)?;
-    let deflections = parse_list(&args.deflect, args.degrees)?;
+    let deflections = match &args.deflect {
+        Some(list) => parse_list(list, args.degrees)?,
+        None => vec![2f64.to_radians(), 5f64.to_radians()],
+    };
     let d = LinErrOptions::default();
     let opts = LinErrOptions {
         about: args.about.equilibrium(),

@@ -80,13 +80,13 @@ pub struct MapArgs {
     /// The energy of every seed, J (poincare; at least the lowest energy on the section, −(G1 + G2) for θ2 = 0).
     #[arg(long, allow_hyphen_values = true)]
     pub energy: Option<f64>,
-    /// Crossings recorded per orbit, 1..=100000 (poincare) [default 200].
+    /// Crossings recorded per orbit, 1..=100000 (poincare) [default: 200].
     #[arg(long, value_name = "K")]
     pub crossings: Option<usize>,
-    /// The section, theta1=VALUE or theta2=VALUE (rad, or degrees with --degrees), crossed modulo 2π (poincare) [default theta2=0].
+    /// The section, theta1=VALUE or theta2=VALUE (rad, or degrees with --degrees), crossed modulo 2π (poincare) [default: theta2=0].
     #[arg(long, value_name = "COORD=VALUE", allow_hyphen_values = true)]
     pub section: Option<String>,
-    /// Which crossings count and fix the seeds' missing velocity: rising (for θ2: ω2 > 0) or falling (poincare) [default rising].
+    /// Which crossings count and fix the seeds' missing velocity: rising (for θ2: ω2 > 0) or falling (poincare) [default: rising].
     #[arg(long, value_enum)]
     pub direction: Option<DirectionArg>,
     #[command(flatten)]
@@ -238,6 +238,17 @@ const MAP_TOL: f64 = 1e-9;
 
 /// The integrator of `dpend map` from `--method`, `--step`, `--rtol`, `--atol`.
 fn map_method(s: &SolverArgs) -> Result<Method, UsageError> {
+    for (name, given) in [
+        ("dt", s.dt.is_some()),
+        ("h_max", s.h_max.is_some()),
+        ("max_steps", s.max_steps.is_some()),
+    ] {
+        if given {
+            return usage(format!(
+                "`{name}` does not apply to dpend map (its members take --step, or --rtol/--atol with dopri5)"
+            ));
+        }
+    }
     let kind = s.method.unwrap_or(MethodArg::Rk4);
     let method = match kind {
         MethodArg::Rk4 | MethodArg::Gauss4 => {

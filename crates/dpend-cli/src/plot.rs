@@ -1,6 +1,9 @@
 //! `dpend plot KIND` and `dpend animate`: pictures and animations (dpend-plot).
 
-use crate::args::{FrictionArgs, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::args::{
+    FrictionArgs, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs, MAP_MAX_CROSSINGS,
+    MAP_SEED_ANGLE, MAP_SEED_OMEGA, MAP_T_END,
+};
 use crate::error::{Num, UsageError};
 use crate::scenario::{layered, start_warnings, Layered};
 use clap::{Args, ValueEnum};
@@ -84,28 +87,28 @@ pub struct PlotArgs {
     /// poincare: a fixed-energy map of many orbits at this energy, J (else the scenario's orbit).
     #[arg(long)]
     pub energy: Option<f64>,
-    /// poincare map: seeds of θ1 over FROM:TO:N, rad (degrees with --degrees) [default -3:3:9].
+    /// poincare map: seeds of θ1 over FROM:TO:N, rad (degrees with --degrees) [default: -3:3:11].
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub seed_angle: Option<String>,
-    /// poincare map: seeds of ω1 over FROM:TO:N, rad/s (deg/s with --degrees) [default -6:6:9].
+    /// poincare map: seeds of ω1 over FROM:TO:N, rad/s (deg/s with --degrees) [default: -6:6:11].
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub seed_omega: Option<String>,
-    /// poincare: stop each orbit after this many crossings, >= 1 [default: none for one orbit, 300 per orbit of a map].
+    /// poincare: stop each orbit after this many crossings, >= 1 [default: none for one orbit, 500 per orbit of a map].
     #[arg(long)]
     pub max_crossings: Option<usize>,
-    /// spectrum: which angle [default theta1].
+    /// spectrum: which angle.
     #[arg(long, value_enum, default_value_t = AngleArg::Theta1)]
     pub angle: AngleArg,
     /// spectrum: highest frequency shown, Hz, > 0 [default: where 99.9 % of the power lies].
     #[arg(long)]
     pub f_max: Option<f64>,
-    /// lyapunov: initial separation of the two trajectories, > 0 [default 1e-8].
+    /// lyapunov: initial separation of the two trajectories, > 0 [default: 1e-8].
     #[arg(long)]
     pub d0: Option<f64>,
-    /// lyapunov: averaging time of the running Benettin estimate, s, > 0 [default 300].
+    /// lyapunov: averaging time of the running Benettin estimate, s, > 0 [default: 300].
     #[arg(long)]
     pub average: Option<f64>,
-    /// linerr: deflections of the shoulder, comma-separated, rad (degrees with --degrees) [default 2°,5°, the paper's].
+    /// linerr: deflections of the shoulder, comma-separated, rad (degrees with --degrees) [default: 2°,5°, the paper's].
     #[arg(long, value_name = "D1,D2,...", allow_hyphen_values = true)]
     pub deflect: Option<String>,
     #[command(flatten)]
@@ -122,40 +125,40 @@ pub struct AnimateArgs {
     /// The animation: FILE.gif (encoded by dpend), FILE.mp4 or FILE.webm (need ffmpeg on PATH).
     #[arg(long, short = 'o', value_name = "FILE.gif|mp4|webm")]
     pub output: PathBuf,
-    /// Frames per second, 1..=120 [default 30].
+    /// Frames per second, 1..=120.
     #[arg(long, default_value_t = 30.0)]
     pub fps: f64,
-    /// Playback length, s, > 0 [default 10].
+    /// Playback length, s, > 0.
     #[arg(long, default_value_t = 10.0)]
     pub duration: f64,
-    /// Width, px, 64..=4096 [default 480].
+    /// Width, px, 64..=4096.
     #[arg(long, default_value_t = 480)]
     pub width: u32,
-    /// Height, px, 64..=4096 [default 480].
+    /// Height, px, 64..=4096.
     #[arg(long, default_value_t = 480)]
     pub height: u32,
-    /// Playback speed: simulated seconds per second of playback, > 0 [default 1].
+    /// Playback speed: simulated seconds per second of playback, > 0.
     #[arg(long, default_value_t = 1.0)]
     pub speed: f64,
-    /// Length of the fading trails, simulated seconds, >= 0 (0: none) [default 2].
+    /// Length of the fading trails, simulated seconds, >= 0 (0: none).
     #[arg(long, default_value_t = 2.0)]
     pub trail: f64,
-    /// Number of pendulums, 1..=500, started `--spread` apart in θ1 [default 1].
+    /// Number of pendulums, 1..=500, started `--spread` apart in θ1.
     #[arg(long, default_value_t = 1)]
     pub ensemble: usize,
-    /// Difference of θ1 between neighbouring members of the ensemble, rad (degrees with --degrees), > 0 [default 1e-6].
+    /// Difference of θ1 between neighbouring members of the ensemble, rad (degrees with --degrees), > 0.
     #[arg(long, default_value_t = 1e-6)]
     pub spread: f64,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub scenario: ScenarioArgs,
-    /// Integrator [default dop853].
+    /// Integrator [default: dop853].
     #[arg(long, value_enum)]
     pub method: Option<IntegratorArg>,
-    /// Relative tolerance, in (0, 1) [default 1e-10].
+    /// Relative tolerance, in (0, 1) [default: 1e-10].
     #[arg(long)]
     pub rtol: Option<f64>,
-    /// Absolute tolerance, >= 0 [default 1e-10].
+    /// Absolute tolerance, >= 0 [default: 1e-10].
     #[arg(long)]
     pub atol: Option<f64>,
     /// No progress bar, warnings or summary on stderr.
@@ -399,24 +402,25 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             let (points, what) = if let Some(e) = args.energy {
                 if !e.is_finite() {
                     return Err(usage(format!(
-                        "invalid value for `energy`: {e} (must be finite)"
+                        "invalid value for `energy`: {} (must be finite)",
+                        Num(e)
                     )));
                 }
                 let s = deg_scale(args.scenario.state.degrees);
                 let (ra, na) = range(
                     "seed-angle",
-                    args.seed_angle.as_deref().unwrap_or("-3:3:9"),
+                    args.seed_angle.as_deref().unwrap_or(MAP_SEED_ANGLE),
                     s,
                 )?;
                 let (rw, nw) = range(
                     "seed-omega",
-                    args.seed_omega.as_deref().unwrap_or("-6:6:9"),
+                    args.seed_omega.as_deref().unwrap_or(MAP_SEED_OMEGA),
                     s,
                 )?;
                 let seeds = seed_grid(ra, na, rw, nw).map_err(usage_or)?;
                 let run = SectionRun {
-                    t_end: l.t_end(false, 5000.0)?,
-                    max_crossings: Some(args.max_crossings.unwrap_or(300)),
+                    t_end: l.t_end(false, MAP_T_END)?,
+                    max_crossings: Some(args.max_crossings.unwrap_or(MAP_MAX_CROSSINGS)),
                     solver,
                 };
                 let map = fixed_energy_map(&p, &sec, e, &seeds, &run).map_err(usage_or)?;

@@ -1,6 +1,9 @@
 //! `dpend poincare`.
 
-use crate::args::{DirectionArg, Format, ScenarioArgs, SolverArgs};
+use crate::args::{
+    DirectionArg, Format, ScenarioArgs, SolverArgs, MAP_MAX_CROSSINGS, MAP_SEED_ANGLE,
+    MAP_SEED_OMEGA, MAP_T_END,
+};
 use crate::error::UsageError;
 use crate::output::with_exporter;
 use crate::scenario::{layered, start_warnings};
@@ -22,16 +25,16 @@ pub struct PoincareArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub solver: SolverArgs,
-    /// The section, COORD=VALUE with COORD one of theta1, theta2, omega1, omega2, p1, p2 (angles in rad, or degrees with --degrees) [default theta2=0].
+    /// The section, COORD=VALUE with COORD one of theta1, theta2, omega1, omega2, p1, p2 (angles in rad, or degrees with --degrees) [default: theta2=0].
     #[arg(long, value_name = "COORD=VALUE")]
     pub section: Option<String>,
-    /// Which crossings count [default rising].
+    /// Which crossings count.
     #[arg(long, value_enum, default_value_t = DirectionArg::Rising)]
     pub direction: DirectionArg,
     /// For an angle section, count only crossings of the value itself, not of value + 2πk.
     #[arg(long)]
     pub no_modulo: bool,
-    /// The two coordinates each crossing is projected on [default theta1,omega1].
+    /// The two coordinates each crossing is projected on [default: theta1,omega1].
     #[arg(long, value_name = "A,B")]
     pub project: Option<String>,
     /// Do not wrap projected angles into (−π, π].
@@ -43,13 +46,13 @@ pub struct PoincareArgs {
     /// Fixed-energy map: the energy of every orbit, J.
     #[arg(long)]
     pub energy: Option<f64>,
-    /// Map seeds: the other angle over FROM:TO:N, rad (degrees with --degrees) [default -3:3:11].
+    /// Map seeds: the other angle over FROM:TO:N, rad (degrees with --degrees) [default: -3:3:11].
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub seed_angle: Option<String>,
-    /// Map seeds: its angular velocity over FROM:TO:N, rad/s (deg/s with --degrees) [default -6:6:11].
+    /// Map seeds: its angular velocity over FROM:TO:N, rad/s (deg/s with --degrees) [default: -6:6:11].
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub seed_omega: Option<String>,
-    /// Output format [default csv].
+    /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     pub format: Format,
     /// Write the data here instead of stdout (written whole or not at all).
@@ -195,9 +198,9 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         .into());
     }
     let run = SectionRun {
-        t_end: l.t_end(false, if map { 10_000.0 } else { 1000.0 })?,
+        t_end: l.t_end(false, if map { MAP_T_END } else { 1000.0 })?,
         max_crossings: if map {
-            Some(args.max_crossings.unwrap_or(500))
+            Some(args.max_crossings.unwrap_or(MAP_MAX_CROSSINGS))
         } else {
             args.max_crossings
         },
@@ -228,12 +231,12 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         };
         let (ra, na) = range(
             "seed-angle",
-            args.seed_angle.as_deref().unwrap_or("-3:3:11"),
+            args.seed_angle.as_deref().unwrap_or(MAP_SEED_ANGLE),
             deg,
         )?;
         let (rw, nw) = range(
             "seed-omega",
-            args.seed_omega.as_deref().unwrap_or("-6:6:11"),
+            args.seed_omega.as_deref().unwrap_or(MAP_SEED_OMEGA),
             deg,
         )?;
         let seeds = seed_grid(ra, na, rw, nw)?;

@@ -28,7 +28,7 @@ pub struct SimulateArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub friction: FrictionArgs,
-    /// Output format [default csv].
+    /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Csv)]
     pub format: Format,
     /// Write the data here instead of stdout (written whole or not at all).

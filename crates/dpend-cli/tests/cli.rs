@@ -1014,7 +1014,6 @@ fn linearize_and_linerr_reject_bad_input_with_exit_code_2() {
         vec!["linerr", "--deflect", "NaN"],
         vec!["linerr", "--deflect", ""],
         vec!["linerr", "--deflect", "2", "--dt", "0"],
-        vec!["linerr"],
     ] {
         let out = dpend().args(&args).output().expect("ok");
         assert_eq!(out.status.code(), Some(2), "{args:?}");

@@ -358,3 +358,218 @@ fn errors_print_numbers_compactly() {
         .code(2)
         .stderr(predicate::str::contains("`m1` = -1e-300"));
 }
+
+fn stdout_of(args: &[&str]) -> Vec<u8> {
+    dpend()
+        .args(args)
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone()
+}
+
+#[test]
+fn one_vocabulary_with_the_old_spellings_kept() {
+    // lyapunov: --estimator picks the estimator, --method the integrator,
+    // --t-end the length of the run (transient + averaging time).
+    let new = stdout_of(&[
+        "lyapunov",
+        "--preset",
+        "problem-s",
+        "--estimator",
+        "benettin",
+        "--method",
+        "dopri5",
+        "--t-end",
+        "60",
+        "--transient",
+        "10",
+        "-q",
+    ]);
+    let old = stdout_of(&[
+        "lyapunov",
+        "--preset",
+        "problem-s",
+        "--method",
+        "benettin",
+        "--integrator",
+        "dopri5",
+        "--duration",
+        "50",
+        "--transient",
+        "10",
+        "-q",
+    ]);
+    assert_eq!(new, old);
+    assert!(String::from_utf8_lossy(&new).lines().count() > 40);
+    dpend()
+        .args([
+            "lyapunov",
+            "--preset",
+            "problem-s",
+            "--estimator",
+            "spectrum",
+        ])
+        .args(["--method", "separation"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("contradicts --estimator"));
+    dpend()
+        .args(["lyapunov", "--preset", "problem-s", "--method", "rk4"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("take --estimator"));
+    dpend()
+        .args([
+            "lyapunov",
+            "--preset",
+            "problem-s",
+            "--t-end",
+            "5",
+            "--transient",
+            "10",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("exceed the transient"));
+    for d0 in ["1e10", "1", "0", "-1e-3"] {
+        dpend()
+            .args(["lyapunov", "--preset", "problem-s", &format!("--d0={d0}")])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("must be in (0, 1)"));
+    }
+    // classify: --format json (the old --json kept), --t-end (--duration kept).
+    let new = stdout_of(&[
+        "classify",
+        "--preset",
+        "problem-s",
+        "--t-end",
+        "100",
+        "--format",
+        "json",
+    ]);
+    let old = stdout_of(&[
+        "classify",
+        "--preset",
+        "problem-s",
+        "--duration",
+        "100",
+        "--json",
+    ]);
+    assert_eq!(new, old);
+    let v: serde_json::Value = serde_json::from_slice(&new).expect("json");
+    assert_eq!(v["duration"], 100.0);
+    // linerr defaults to the paper's deflections, as plot linerr does.
+    assert_eq!(
+        stdout_of(&["linerr", "-q"]),
+        stdout_of(&["linerr", "--deflect", "2,5", "--degrees", "-q"])
+    );
+    // The separation fit's ± says what it is.
+    dpend()
+        .args([
+            "lyapunov",
+            "--preset",
+            "problem-s",
+            "--estimator",
+            "separation",
+        ])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains(
+            "standard error of the fitted slope",
+        ))
+        .stderr(predicate::str::contains("not the exponent's uncertainty"));
+}
+
+/// The long help of `dpend ARGS --help`.
+fn help(args: &[&str]) -> String {
+    String::from_utf8(stdout_of(&[args, &["--help"]].concat())).expect("utf8")
+}
+
+#[test]
+fn every_help_shows_its_own_defaults_once() {
+    let top = help(&[]);
+    let plot_line = top
+        .lines()
+        .skip_while(|l| !l.trim_start().starts_with("plot "))
+        .take(3)
+        .collect::<Vec<_>>()
+        .join(" ");
+    for kind in [
+        "trace",
+        "timeseries",
+        "phase",
+        "poincare",
+        "lyapunov",
+        "spectrum",
+        "linerr",
+        "stiction",
+    ] {
+        assert!(
+            plot_line.contains(kind),
+            "dpend --help's plot line lacks {kind}: {plot_line}"
+        );
+    }
+    let commands: Vec<Vec<&str>> = vec![
+        vec!["simulate"],
+        vec!["poincare"],
+        vec!["lyapunov"],
+        vec!["classify"],
+        vec!["linearize"],
+        vec!["linerr"],
+        vec!["plot"],
+        vec!["animate"],
+        vec!["map"],
+        vec!["merge"],
+        vec!["serve"],
+    ];
+    let others = [
+        "; simulate",
+        "; poincare",
+        "; map",
+        "[simulate",
+        "[poincare",
+        "[map",
+    ];
+    for cmd in &commands {
+        let text = help(cmd);
+        // One option's block: from a line starting with `-` to the next.
+        let mut blocks: Vec<String> = Vec::new();
+        for line in text.lines() {
+            if line.trim_start().starts_with('-') {
+                blocks.push(String::new());
+            }
+            if let Some(b) = blocks.last_mut() {
+                b.push_str(line);
+                b.push('\n');
+            }
+        }
+        assert!(!blocks.is_empty(), "{cmd:?}");
+        for b in &blocks {
+            let n = b.matches("[default").count();
+            assert!(n <= 1, "{cmd:?}: a default printed twice:\n{b}");
+            // Only this command's defaults (the plot kinds may be named).
+            if cmd[0] != "plot" {
+                for o in others {
+                    assert!(
+                        !b.contains(o),
+                        "{cmd:?} shows another command's default:\n{b}"
+                    );
+                }
+            }
+        }
+    }
+    // The defaults shown are the ones used.
+    let sim = help(&["simulate"]);
+    assert!(sim.contains("Integrator [default: dopri5]"), "{sim}");
+    let poi = help(&["poincare"]);
+    assert!(
+        poi.contains("Integrator: dopri5 or dop853 [default: dop853]"),
+        "{poi}"
+    );
+    assert!(!poi.contains("--dt"), "poincare takes no --dt");
+    let map = help(&["map"]);
+    assert!(map.contains("[default: rk4]"), "{map}");
+}
