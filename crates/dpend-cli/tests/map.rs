@@ -191,16 +191,7 @@ fn flip_map_values_and_numpy_load() {
         "import numpy as np\na = np.load({:?})\nprint(a.shape, a.dtype, repr(float(a.sum())), repr(float(a[7, 10])), repr(float(a[3, 4])))",
         f.to_str().unwrap()
     );
-    match std::process::Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output()
-    {
-        Ok(o) if o.status.success() => {}
-        _ => {
-            eprintln!("SKIPPED the NumPy check: python3 with numpy is not available here (.ci/run installs it)");
-            return;
-        }
-    }
+    require_numpy();
     let o = std::process::Command::new("python3")
         .args(["-c", &script])
         .output()
@@ -607,16 +598,7 @@ fn poincare_map_npy_json_png() {
     let (size, colours) = png_size_and_colours(&png);
     assert_eq!(size, (800, 700));
     assert!(colours > 20, "{colours} colours");
-    match std::process::Command::new("python3")
-        .args(["-c", "import numpy"])
-        .output()
-    {
-        Ok(o) if o.status.success() => {}
-        _ => {
-            eprintln!("SKIPPED the NumPy check: python3 with numpy is not available here (.ci/run installs it)");
-            return;
-        }
-    }
+    require_numpy();
     let script = format!(
         "import numpy as np\na = np.load({:?})\nprint(a.shape, a.dtype, int(np.isnan(a).all(axis=(2, 3)).sum()), repr(float(a[2, 3, 0, 1])))",
         npy.to_str().unwrap()
@@ -705,4 +687,17 @@ fn bad_poincare_map_flags_are_usage_errors() {
         assert!(err.contains(says), "{args:?}: {err}");
         assert!(!Path::new(o).exists(), "{args:?} wrote {o}");
     }
+}
+
+/// The NumPy checks need python3 with numpy: without them the test fails
+/// (saying so) rather than passing untested. `.ci/run` installs numpy.
+fn require_numpy() {
+    let ok = std::process::Command::new("python3")
+        .args(["-c", "import numpy"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        ok,
+        "this test loads the map with NumPy: install it (`python3 -m pip install numpy`; .ci/run does)"
+    );
 }

@@ -345,10 +345,11 @@ fn mp4_and_webm_with_ffmpeg() {
             .output()
             .is_ok_and(|o| o.status.success())
     };
-    if !(have("ffmpeg") && have("ffprobe")) {
-        eprintln!("ffmpeg/ffprobe not installed: MP4/WebM output not checked");
-        return;
-    }
+    assert!(
+        have("ffmpeg") && have("ffprobe"),
+        "this test checks MP4/WebM output with ffmpeg and ffprobe: install them \
+         (`apt-get install ffmpeg`; .ci/run does)"
+    );
     let dir = tempfile::tempdir().unwrap();
     for (ext, codec) in [("mp4", "h264"), ("webm", "vp9")] {
         let out = dir.path().join(format!("a.{ext}"));
