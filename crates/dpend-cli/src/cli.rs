@@ -61,7 +61,7 @@ pub enum Command {
     #[command(allow_negative_numbers = true)]
     Map(crate::map::MapArgs),
     /// Join `dpend map --shard K/N` parts into the map a single run gives, bit for bit.
-    Merge(crate::map::MergeArgs),
+    Merge(crate::merge::MergeArgs),
     /// The live browser view: a local web server (127.0.0.1:8080 by default) showing the pendulum computed by dpend.
     Serve(crate::serve::ServeArgs),
 }

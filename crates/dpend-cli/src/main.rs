@@ -15,6 +15,8 @@ mod friction;
 mod linearize;
 mod lyapunov;
 mod map;
+mod merge;
+mod npy;
 mod output;
 mod plot;
 mod poincare;
@@ -53,7 +55,7 @@ fn main() -> ExitCode {
         cli::Command::Plot(args) => plot::plot(args),
         cli::Command::Animate(args) => plot::animate(args),
         cli::Command::Map(args) => map::map(args),
-        cli::Command::Merge(args) => map::merge(args),
+        cli::Command::Merge(args) => merge::merge(args),
         cli::Command::Serve(args) => serve::serve(args),
     };
     match result {

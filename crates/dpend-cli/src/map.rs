@@ -1,11 +1,12 @@
-//! `dpend map KIND` and `dpend merge`: maps over a grid of starts or
-//! parameters (dpend-ensemble), written as NPY with a JSON side file,
-//! optionally one shard (a block of rows) of the map at a time; and
+//! `dpend map KIND`: maps over a grid of starts or parameters
+//! (dpend-ensemble), written as NPY with a JSON side file (and a picture
+//! with `--png`), all or none of them, optionally one shard (a block of
+//! rows) of the map at a time, joined by `dpend merge` (`merge.rs`); and
 //! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
 use crate::cli::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
 use crate::config::{layered, Sources, UsageError};
-use crate::output::Staged;
+use crate::output::{commit_all, Staged};
 use clap::{Args, ValueEnum};
 use dpend::analysis::poincare::{Coord, PoincareSection};
 use dpend::models::Pendulum;
@@ -15,8 +16,7 @@ use dpend_ensemble::{
     MAX_CROSSINGS, TILE,
 };
 use serde_json::{json, Value};
-use std::fs::File;
-use std::io::{BufReader, BufWriter, IsTerminal, Read, Write};
+use std::io::{BufWriter, IsTerminal, Write};
 use std::path::{Path, PathBuf};
 
 /// What a map shows.
@@ -99,17 +99,6 @@ pub struct MapArgs {
     pub quiet: bool,
 }
 
-/// `dpend merge`.
-#[derive(Debug, Args)]
-pub struct MergeArgs {
-    /// The parts (`dpend map --shard K/N` outputs, each with its .json), in any order.
-    #[arg(required = true, value_name = "PARTS")]
-    pub parts: Vec<PathBuf>,
-    /// The joined map (NPY, with FILE.json beside it).
-    #[arg(long, value_name = "FILE.npy")]
-    pub output: PathBuf,
-}
-
 fn usage<T>(msg: impl Into<String>) -> Result<T, UsageError> {
     Err(UsageError(msg.into()))
 }
@@ -166,40 +155,9 @@ fn shard(text: &str, rows: usize) -> Result<(usize, usize), UsageError> {
     Ok((k - 1, n))
 }
 
-/// Write `meta` as the side file of `output` and move both the NPY written
-/// through `npy` and the side file into place.
-fn commit_with_side(npy: Staged, output: &Path, meta: &Value) -> anyhow::Result<()> {
-    let side = Staged::new(&side_file(output))?;
-    side.file()
-        .write_all((serde_json::to_string_pretty(meta)? + "\n").as_bytes())?;
-    npy.commit()?;
-    side.commit()
-}
-
 /// The JSON side file of `npy`: `FILE.npy` → `FILE.json`.
 pub fn side_file(npy: &Path) -> PathBuf {
     npy.with_extension("json")
-}
-
-/// The NPY (version 1.0) header for little-endian float64 of `shape`.
-pub fn npy_header(shape: &[usize]) -> Vec<u8> {
-    let dims: Vec<String> = shape.iter().map(|d| d.to_string()).collect();
-    let shape = if dims.len() == 1 {
-        format!("({},)", dims[0])
-    } else {
-        format!("({})", dims.join(", "))
-    };
-    let mut dict = format!("{{'descr': '<f8', 'fortran_order': False, 'shape': {shape}, }}");
-    // Magic (6) + version (2) + length (2) + dict + '\n', padded to 64 bytes.
-    let total = (10 + dict.len() + 1).div_ceil(64) * 64;
-    while 10 + dict.len() + 1 < total {
-        dict.push(' ');
-    }
-    dict.push('\n');
-    let mut h = b"\x93NUMPY\x01\x00".to_vec();
-    h.extend_from_slice(&(dict.len() as u16).to_le_bytes());
-    h.extend_from_slice(dict.as_bytes());
-    h
 }
 
 fn pendulum_json(p: &Pendulum) -> Value {
@@ -391,6 +349,7 @@ fn poincare_quantity(
 /// # Errors
 /// A [`UsageError`] for bad flags; I/O errors.
 pub fn map(args: &MapArgs) -> anyhow::Result<()> {
+    crate::npy::check_file_name("output", &args.output)?;
     let poincare = args.kind == MapKind::Poincare;
     if !poincare {
         for (set, flag) in [
@@ -519,12 +478,20 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         }
         dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(e.to_string()))?;
     }
-    // The NPY and its side file are staged beside their paths and renamed
-    // into place together at the end: an interrupted or failed run leaves
-    // no half-written map (and an older map of the same name intact).
-    let npy = Staged::new(&args.output)?;
-    let mut out = BufWriter::new(npy.file());
-    out.write_all(&npy_header(&shape))?;
+    // The NPY, its side file and the picture are staged beside their paths
+    // (so every path is checked before computing) and renamed into place
+    // together at the end: a failed or interrupted run writes none of them
+    // (and leaves an older map of the same name intact).
+    let stage = |flag: &str, path: &Path| {
+        Staged::new(path).map_err(|e| UsageError(format!("`{flag}` = {}: {e:#}", path.display())))
+    };
+    let npy = stage("output", &args.output)?;
+    let side = stage("output", &side_file(&args.output))?;
+    let png_out = match &args.png {
+        Some(p) => Some(stage("png", p)?),
+        None => None,
+    };
+    let mut out = crate::npy::Writer::new(BufWriter::new(npy.file()), &shape)?;
     // Bands of rows, a few tiles per thread each: memory stays bounded by
     // the band, whatever the map's size.
     let per_band = (4 * TILE * rayon::current_num_threads())
@@ -557,7 +524,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         bar.set_position((e - rows.start) as u64);
         r = e;
     }
-    out.flush()?;
+    let digest = out.finish()?;
     bar.finish_and_clear();
     let meta = json!({
         "format": "dpend-map/1",
@@ -614,8 +581,10 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             o.remove("ftle");
         }
     }
-    drop(out);
-    commit_with_side(npy, &args.output, &meta)?;
+    meta["npy_sha256"] = json!(digest);
+    side.file()
+        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    let mut files = vec![npy, side];
     if let (
         Some(png),
         Quantity::Poincare {
@@ -625,7 +594,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         },
     ) = (&args.png, quantity)
     {
-        let values = read_values(&args.output)?;
+        let values = read_values(files[0].tmp_path())?;
         let mut points = Vec::new();
         for (i, orbit) in values.chunks_exact(2 * crossings).enumerate() {
             let id = rows.start * x.n + i;
@@ -641,8 +610,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             .count();
         if points.is_empty() {
             return usage(format!(
-                "--png: no orbit crossed the section before `t_end` = {t_end} s, nothing to draw (raise --t-end; {} and its .json are written)",
-                args.output.display()
+                "--png: no orbit crossed the section before `t_end` = {t_end} s, nothing to draw (raise --t-end; nothing is written)"
             ))
             .map_err(Into::into);
         }
@@ -663,12 +631,13 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
                 },
             ),
             };
-        let theme = dpend_plot::Theme::default();
-        let size = dpend_plot::Figure::default_size(&fig);
-        dpend_plot::save(&fig, png, size, &theme).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let bytes = picture(&fig, png)?;
+        if let Some(f) = png_out {
+            f.file().write_all(&bytes)?;
+            files.push(f);
+        }
     } else if let Some(png) = &args.png {
-        // Read the rows back: computing stayed bounded by the band.
-        let values = read_values(&args.output)?;
+        let values = read_values(files[0].tmp_path())?;
         let ry = |i: usize| {
             y.from
                 + (y.to - y.from)
@@ -705,10 +674,13 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
                 rows.len()
             ),
         };
-        let theme = dpend_plot::Theme::default();
-        let size = dpend_plot::Figure::default_size(&fig);
-        dpend_plot::save(&fig, png, size, &theme).map_err(|e| anyhow::anyhow!("{e}"))?;
+        let bytes = picture(&fig, png)?;
+        if let Some(f) = png_out {
+            f.file().write_all(&bytes)?;
+            files.push(f);
+        }
     }
+    commit_all(files)?;
     if !args.quiet {
         eprintln!(
             "map {}: {} x {} rows {}..{} in {:.2} s -> {}",
@@ -724,132 +696,21 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The values of an NPY file of ours.
+/// The values of the NPY file just written at `path` (read back for the
+/// picture: computing stayed bounded by the band).
 fn read_values(path: &Path) -> anyhow::Result<Vec<f64>> {
-    let mut r = open_npy(path)?;
-    let mut raw = Vec::new();
-    r.read_to_end(&mut raw)?;
-    Ok(raw
-        .chunks_exact(8)
-        .map(|b| f64::from_le_bytes([b[0], b[1], b[2], b[3], b[4], b[5], b[6], b[7]]))
-        .collect())
+    let bytes = std::fs::read(path)?;
+    let (_, data) = crate::npy::parse(&bytes)?;
+    Ok(crate::npy::values(data))
 }
 
-fn read_meta(part: &Path) -> anyhow::Result<Value> {
-    let side = side_file(part);
-    let text = std::fs::read_to_string(&side).map_err(|e| {
-        UsageError(format!(
-            "cannot read {} (the side file of {}): {e}",
-            side.display(),
-            part.display()
-        ))
-    })?;
-    Ok(serde_json::from_str(&text)?)
-}
-
-/// Open an NPY file of ours and skip its header; returns the reader.
-fn open_npy(path: &Path) -> anyhow::Result<BufReader<File>> {
-    let mut r = BufReader::new(
-        File::open(path).map_err(|e| UsageError(format!("cannot open {}: {e}", path.display())))?,
-    );
-    let mut pre = [0u8; 10];
-    r.read_exact(&mut pre)?;
-    if &pre[..8] != b"\x93NUMPY\x01\x00" {
-        return usage(format!("{} is not an NPY 1.0 file", path.display())).map_err(Into::into);
-    }
-    let len = u16::from_le_bytes([pre[8], pre[9]]) as usize;
-    let mut h = vec![0u8; len];
-    r.read_exact(&mut h)?;
-    Ok(r)
-}
-
-/// `dpend merge`.
-///
-/// # Errors
-/// A [`UsageError`] for parts of different maps, missing or overlapping rows.
-pub fn merge(args: &MergeArgs) -> anyhow::Result<()> {
-    let mut parts = Vec::new();
-    for p in &args.parts {
-        parts.push((read_meta(p)?, p.clone()));
-    }
-    let strip = |m: &Value| {
-        let mut m = m.clone();
-        if let Some(o) = m.as_object_mut() {
-            for k in ["shape", "rows", "shard"] {
-                o.remove(k);
-            }
-        }
-        m
+/// A figure as the bytes of `path`'s format (PNG or SVG).
+fn picture(fig: &impl dpend_plot::Figure, path: &Path) -> anyhow::Result<Vec<u8>> {
+    let theme = dpend_plot::Theme::default();
+    let size = dpend_plot::Figure::default_size(fig);
+    let bytes = match dpend_plot::ImageFormat::from_path(path)? {
+        dpend_plot::ImageFormat::Png => dpend_plot::render_png(fig, size, &theme)?,
+        dpend_plot::ImageFormat::Svg => dpend_plot::render_svg(fig, size, &theme)?.into_bytes(),
     };
-    let first = strip(&parts[0].0);
-    for (m, p) in &parts {
-        if strip(m) != first {
-            return usage(format!(
-                "{} is a part of another map than {} (axes, parameters or kind differ)",
-                p.display(),
-                args.parts[0].display()
-            ))
-            .map_err(Into::into);
-        }
-    }
-    let row_range = |m: &Value| -> Option<(usize, usize)> {
-        let r = m.get("rows")?.as_array()?;
-        Some((r.first()?.as_u64()? as usize, r.get(1)?.as_u64()? as usize))
-    };
-    let mut ranges = Vec::new();
-    for (m, p) in &parts {
-        let r = row_range(m)
-            .ok_or_else(|| UsageError(format!("{}: no rows in side file", p.display())))?;
-        ranges.push((r, p.clone()));
-    }
-    ranges.sort_by_key(|(r, _)| *r);
-    let full: Vec<usize> = first
-        .get("full_shape")
-        .and_then(Value::as_array)
-        .map(|a| {
-            a.iter()
-                .filter_map(|v| v.as_u64().map(|v| v as usize))
-                .collect()
-        })
-        .unwrap_or_default();
-    if full.len() < 2 {
-        return usage("side file without full_shape").map_err(Into::into);
-    }
-    let mut next = 0;
-    for ((a, b), p) in &ranges {
-        if *a != next {
-            return usage(format!(
-                "rows {next}..{a} are missing (or {} overlaps another part)",
-                p.display()
-            ))
-            .map_err(Into::into);
-        }
-        next = *b;
-    }
-    if next != full[0] {
-        return usage(format!("rows {next}..{} are missing", full[0])).map_err(Into::into);
-    }
-    let row_bytes = 8 * full[1..].iter().product::<usize>();
-    let npy = Staged::new(&args.output)?;
-    let mut out = BufWriter::new(npy.file());
-    out.write_all(&npy_header(&full))?;
-    for ((a, b), p) in &ranges {
-        let mut r = open_npy(p)?;
-        let want = ((b - a) * row_bytes) as u64;
-        let copied = std::io::copy(&mut r.by_ref().take(want), &mut out)?;
-        if copied != want {
-            return usage(format!("{} is truncated", p.display())).map_err(Into::into);
-        }
-    }
-    out.flush()?;
-    let mut meta = first;
-    if let Some(o) = meta.as_object_mut() {
-        o.insert("shape".into(), json!(full));
-        o.insert("rows".into(), json!([0, full[0]]));
-        o.insert("shard".into(), Value::Null);
-        o.insert("merged_from".into(), json!(args.parts.len()));
-    }
-    drop(out);
-    commit_with_side(npy, &args.output, &meta)?;
-    Ok(())
+    Ok(bytes)
 }

@@ -187,6 +187,9 @@ impl Staged {
     /// An I/O error naming the folder when no file can be created there.
     pub fn new(path: &std::path::Path) -> anyhow::Result<Self> {
         use anyhow::Context;
+        if path.is_dir() {
+            anyhow::bail!("{} is a directory", path.display());
+        }
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => std::path::PathBuf::from("."),
@@ -204,6 +207,11 @@ impl Staged {
         self.tmp.as_file()
     }
 
+    /// The temporary file's path (to read back what was written).
+    pub fn tmp_path(&self) -> &std::path::Path {
+        self.tmp.path()
+    }
+
     /// Rename the finished file into place.
     ///
     /// # Errors
@@ -216,5 +224,140 @@ impl Staged {
             .persist(&path)
             .with_context(|| format!("cannot write {}", path.display()))?;
         Ok(())
+    }
+}
+
+/// Commit `files` together: all are renamed into place, or, when one
+/// cannot be, none (those already renamed are taken back and the files they
+/// replaced restored), so an NPY, its side file and its picture are one unit.
+///
+/// # Errors
+/// An I/O error naming the file that could not be written.
+pub fn commit_all(files: Vec<Staged>) -> anyhow::Result<()> {
+    use anyhow::Context;
+    /// A file renamed into place, and the one it replaced, set aside.
+    struct Done {
+        path: std::path::PathBuf,
+        old: Option<tempfile::TempPath>,
+    }
+    fn undo(done: Vec<Done>) {
+        for d in done.into_iter().rev() {
+            match &d.old {
+                Some(old) => {
+                    let _ = std::fs::rename(old, &d.path);
+                }
+                None => {
+                    let _ = std::fs::remove_file(&d.path);
+                }
+            }
+        }
+    }
+    for f in &files {
+        f.tmp.as_file().sync_all().ok();
+    }
+    let mut done: Vec<Done> = Vec::new();
+    for f in files {
+        let path = f.path.clone();
+        let step = (|| -> anyhow::Result<Done> {
+            // Set the file being replaced aside, to restore it on failure.
+            let old = if path.is_file() {
+                let dir = f
+                    .tmp
+                    .path()
+                    .parent()
+                    .unwrap_or(std::path::Path::new("."))
+                    .to_path_buf();
+                let aside = tempfile::Builder::new()
+                    .prefix(".dpend-old")
+                    .tempfile_in(&dir)?
+                    .into_temp_path();
+                std::fs::rename(&path, &aside)?;
+                Some(aside)
+            } else {
+                None
+            };
+            if let Err(e) = f.tmp.persist(&path) {
+                if let Some(old) = &old {
+                    let _ = std::fs::rename(old, &path);
+                }
+                return Err(e.error.into());
+            }
+            Ok(Done {
+                path: path.clone(),
+                old,
+            })
+        })()
+        .with_context(|| format!("cannot write {}", path.display()));
+        match step {
+            Ok(d) => done.push(d),
+            Err(e) => {
+                undo(done);
+                return Err(e);
+            }
+        }
+    }
+    // Every file is in place: the replaced ones go (dropping their TempPath).
+    drop(done);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    fn staged(path: &std::path::Path, text: &str) -> Staged {
+        let s = Staged::new(path).unwrap();
+        s.file().write_all(text.as_bytes()).unwrap();
+        s
+    }
+
+    #[test]
+    fn commit_all_writes_every_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("a.npy"), dir.path().join("a.json"));
+        std::fs::write(&a, "old a").unwrap();
+        commit_all(vec![staged(&a, "new a"), staged(&b, "new b")]).unwrap();
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "new a");
+        assert_eq!(std::fs::read_to_string(&b).unwrap(), "new b");
+        // Nothing else is left in the folder (no temporary or set-aside file).
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
+
+    /// One file that cannot be renamed into place: none is, and the files
+    /// that were there are as they were.
+    #[test]
+    fn commit_all_is_all_or_nothing() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        let (a, b, c) = (d.join("a.npy"), d.join("a.json"), d.join("a.png"));
+        std::fs::write(&a, "old a").unwrap();
+        let files = vec![
+            staged(&a, "new a"),
+            staged(&b, "new b"),
+            staged(&c, "new c"),
+        ];
+        // The picture's path turns into a non-empty folder after staging: its
+        // rename fails, after the NPY and the side file were renamed.
+        std::fs::create_dir(&c).unwrap();
+        std::fs::write(c.join("x"), "x").unwrap();
+        let err = commit_all(files).unwrap_err();
+        assert!(format!("{err:#}").contains("a.png"), "{err:#}");
+        assert_eq!(std::fs::read_to_string(&a).unwrap(), "old a");
+        assert!(!b.exists());
+        assert!(c.join("x").exists());
+        let mut left: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        left.sort();
+        assert_eq!(left, ["a.npy", "a.png"]);
+    }
+
+    #[test]
+    fn a_directory_is_not_staged() {
+        let dir = tempfile::tempdir().unwrap();
+        let err = Staged::new(dir.path()).err().unwrap();
+        assert!(format!("{err}").contains("is a directory"), "{err}");
     }
 }
