@@ -401,7 +401,12 @@ fn check_cover(parts: &mut [Part]) -> anyhow::Result<()> {
         keys.dedup();
         keys.retain(|k| first.get(*k) != c.get(*k));
         let show = |m: &Map<String, Value>, k: &str| m.get(k).map_or("nothing".into(), short);
-        let k0 = keys.first().map_or("", |k| k.as_str());
+        // Show the values of the key that says most.
+        let k0 = ["kind", "method", "x", "y", "full_shape"]
+            .into_iter()
+            .find(|k| keys.iter().any(|key| key == k))
+            .or(keys.first().map(|k| k.as_str()))
+            .unwrap_or_default();
         return bad(format!(
             "{} is a part of another map than {}: {} differ ({k0} is {} there, {} here)",
             p.path.display(),

@@ -706,3 +706,170 @@ fn bad_poincare_map_flags_are_usage_errors() {
         assert!(!Path::new(o).exists(), "{args:?} wrote {o}");
     }
 }
+
+/// The files in `dir`, sorted.
+fn files_in(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+/// `--output` must end in .npy (the map is NPY whatever the name says):
+/// a usage error naming the flag and the extension, and nothing written.
+#[test]
+fn map_output_must_be_npy() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["x.csv", "x.NPY.json", "x"] {
+        let o = dir.path().join(name);
+        let err = usage_error(&[
+            "map",
+            "flip",
+            "--x",
+            "theta1=0:1:3",
+            "--y",
+            "theta2=0:1:3",
+            "--quiet",
+            "--output",
+            o.to_str().unwrap(),
+        ]);
+        assert!(
+            err.contains(&format!("`output` = {}", o.display()))
+                && err.contains("must end in .npy"),
+            "{name}: {err}"
+        );
+        assert!(files_in(dir.path()).is_empty(), "{name}");
+    }
+    // Any case of the extension is NPY.
+    map_cmd(
+        dir.path(),
+        "flip",
+        &[
+            "--x",
+            "theta1=0:1:3",
+            "--y",
+            "theta2=0:1:3",
+            "--t-end",
+            "0.1",
+        ],
+        "x.NPY",
+    );
+    assert_eq!(files_in(dir.path()), ["x.NPY", "x.json"]);
+}
+
+/// Every output path is checked before computing: a `--png` in a folder
+/// that does not exist, or a side file whose path is a directory, is a
+/// usage error at once (the map here would take hours) naming the flag,
+/// and nothing is written.
+#[test]
+fn output_paths_are_checked_before_computing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let npy = d.join("big.npy");
+    let run = |extra: &[&str]| {
+        let out = dpend()
+            .args([
+                "map",
+                "flip",
+                "--x",
+                "theta1=-3:3:4096",
+                "--y",
+                "theta2=-3:3:4096",
+            ])
+            .args(["--t-end", "10000", "--quiet", "--output"])
+            .arg(&npy)
+            .args(extra)
+            .timeout(std::time::Duration::from_secs(60))
+            .assert()
+            .code(2)
+            .get_output()
+            .clone();
+        String::from_utf8_lossy(&out.stderr).into_owned()
+    };
+    let png = d.join("no-such-folder").join("big.png");
+    let err = run(&["--png", png.to_str().unwrap()]);
+    assert!(
+        err.contains(&format!(
+            "`png` = {}: cannot create a file in",
+            png.display()
+        )),
+        "{err}"
+    );
+    assert!(files_in(d).is_empty(), "{:?}", files_in(d));
+    std::fs::create_dir(d.join("big.json")).unwrap();
+    let err = run(&[]);
+    assert!(
+        err.contains("`output` = ") && err.contains("big.json is a directory"),
+        "{err}"
+    );
+    assert_eq!(files_in(d), ["big.json"]);
+}
+
+/// A side file that cannot be written leaves no NPY behind.
+#[test]
+fn a_side_file_failure_leaves_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::fs::create_dir(d.join("m.json")).unwrap();
+    let o = d.join("m.npy");
+    let err = usage_error(&[
+        "map",
+        "flip",
+        "--x",
+        "theta1=0:1:3",
+        "--y",
+        "theta2=0:1:3",
+        "--t-end",
+        "0.1",
+        "--output",
+        o.to_str().unwrap(),
+    ]);
+    assert!(err.contains("m.json is a directory"), "{err}");
+    assert_eq!(files_in(d), ["m.json"]);
+}
+
+/// A picture that fails after computing (no orbit crosses the section
+/// before `--t-end`: nothing to draw) writes none of the files, and an
+/// older map of the same name stays as it was.
+#[test]
+fn a_failed_picture_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = [
+        "--x",
+        "theta1=-1.5:1.5:3",
+        "--y",
+        "omega1=-6:4:3",
+        "--energy",
+        "-10",
+        "--crossings",
+        "5",
+    ];
+    map_cmd(
+        d,
+        "poincare",
+        &[&args[..], &["--t-end", "20"]].concat(),
+        "pc.npy",
+    );
+    let (npy, json) = (
+        std::fs::read(d.join("pc.npy")).unwrap(),
+        std::fs::read(d.join("pc.json")).unwrap(),
+    );
+    let o = d.join("pc.npy");
+    let png = d.join("pc.png");
+    let mut a = vec!["map", "poincare"];
+    a.extend_from_slice(&args);
+    a.extend_from_slice(&["--t-end", "0.05", "--quiet", "--output"]);
+    a.push(o.to_str().unwrap());
+    a.extend_from_slice(&["--png", png.to_str().unwrap()]);
+    let err = usage_error(&a);
+    assert!(
+        err.contains("nothing to draw") && err.contains("nothing is written"),
+        "{err}"
+    );
+    assert_eq!(files_in(d), ["pc.json", "pc.npy"]);
+    assert_eq!(std::fs::read(d.join("pc.npy")).unwrap(), npy);
+    assert_eq!(std::fs::read(d.join("pc.json")).unwrap(), json);
+}
