@@ -64,7 +64,7 @@ pub struct MapArgs {
     /// Compute only part K of N (1-based): a block of rows; join the parts with `dpend merge`.
     #[arg(long, value_name = "K/N")]
     pub shard: Option<String>,
-    /// The map, NPY (float64, row-major, shape (ny, nx) or (ny, nx, 4)); the axes and parameters go to FILE.json beside it.
+    /// The map, NPY (float64, row-major, shape (ny, nx) or (ny, nx, 4); the name must end in .npy); the axes, parameters and the NPY's SHA-256 go to FILE.json beside it.
     #[arg(long, short = 'o', value_name = "FILE.npy")]
     pub output: PathBuf,
     /// Also draw the map as a picture (FILE.png or FILE.svg: viridis colour map with a colour bar; not for `final`).

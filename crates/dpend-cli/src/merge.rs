@@ -484,9 +484,9 @@ fn check_cover(parts: &mut [Part]) -> anyhow::Result<()> {
         .collect::<Vec<_>>()
         .join(", ");
     // Parts of one shard count: name the missing shards.
-    let n = parts[0].side.shard.map(|s| s.1);
-    if n.is_some() && parts.iter().all(|p| p.side.shard.map(|s| s.1) == n) {
-        let n = n.unwrap_or(1);
+    let count = |p: &Part| p.side.shard.map(|s| s.1);
+    let n = count(&parts[0]).filter(|n| parts.iter().all(|p| count(p) == Some(*n)));
+    if let Some(n) = n {
         let missing: Vec<String> = (1..=n)
             .filter(|k| !parts.iter().any(|p| p.side.shard.map(|s| s.0) == Some(*k)))
             .map(|k| format!("{k}/{n}"))
