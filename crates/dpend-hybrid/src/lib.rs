@@ -52,6 +52,18 @@
 //! same instant). Sticking wins ties, so a joint held exactly at its limit
 //! stays put instead of switching back and forth.
 //!
+//! *Events on the dense output, inside a step as well.* A joint that starts
+//! to slip from rest has the switching function `sign · v = 0` at the start
+//! of its segment; the crossing that counts is the next one, and a fast
+//! pivot drive (2 cm at 50 Hz: 200 g) reverses the joint within the
+//! integrator's first step, so it is bracketed on the dense output rather
+//! than taken at the segment's start. With both joints stuck the state is
+//! constant, so the integrator's steps grow without limit, while the
+//! holding torques follow the drives; they are searched between step ends
+//! by bisection with a bound on their second derivative (the pivot's snap,
+//! the sine torques' curvature), so a breakaway between two step ends is
+//! not missed.
+//!
 //! ```
 //! use dpend_hybrid::{solve, HybridPendulum, Options};
 //! use dpend_models::{Drives, Friction, JointFriction, Pendulum};

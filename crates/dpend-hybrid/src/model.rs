@@ -1,6 +1,8 @@
 //! The driven pendulum with joint friction in joint coordinates, mode by mode.
 
-use dpend_models::{DriveError, Drives, Friction, FrictionLaw, Joint, Pendulum};
+use dpend_models::{
+    DriveError, Drives, Friction, FrictionLaw, Joint, Pendulum, PivotMotion, TorqueDrive,
+};
 
 /// Length of the integration state (see [`HybridPendulum`]).
 pub const STATE_LEN: usize = 8;
@@ -318,6 +320,54 @@ impl HybridPendulum {
             }
             m => m.sign() * x[2 + j],
         })
+    }
+
+    /// With both joints stuck, bounds on `|λ̈_j(t)|`, the second time
+    /// derivatives of the holding torques (N m/s²), within one integration
+    /// segment (between drive breakpoints); `None` in any other mode.
+    ///
+    /// Both stuck, the state is constant, and the holding torques
+    /// `λ1 = −(F1 + F2 + τ1(t))`, `λ2 = −(F2 + τ2(t))` depend on time only
+    /// through the drive torques and the pivot's inertial force
+    /// `−S_j (a_x cos θ_j + a_y sin θ_j)`, whose second derivative is at most
+    /// `|S_j| A Ω⁴` (the pivot's snap). A sine torque contributes
+    /// `|amplitude| (2π frequency)²`; constant, step and table torques are
+    /// linear between breakpoints and contribute nothing. The integrator
+    /// sees none of this (nothing moves), so its steps can be long; these
+    /// bounds let the switching logic check a step's interior instead
+    /// (a holding torque can rise above the breakaway limit and fall back
+    /// within one step of a fast drive).
+    pub(crate) fn stuck_curvature_bound(&self, mode: Mode) -> Option<[f64; 2]> {
+        if !(mode[0].is_stuck() && mode[1].is_stuck()) {
+            return None;
+        }
+        let snap = match self.drives.pivot {
+            PivotMotion::Fixed => 0.0,
+            PivotMotion::Vertical {
+                amplitude,
+                frequency,
+            }
+            | PivotMotion::Horizontal {
+                amplitude,
+                frequency,
+            } => amplitude.abs() * (std::f64::consts::TAU * frequency).powi(4),
+        };
+        let torque = |d: &TorqueDrive| match d {
+            TorqueDrive::Sine {
+                amplitude,
+                frequency,
+                ..
+            } => amplitude.abs() * (std::f64::consts::TAU * frequency).powi(2),
+            TorqueDrive::None
+            | TorqueDrive::Constant(_)
+            | TorqueDrive::Step { .. }
+            | TorqueDrive::Table(_) => 0.0,
+        };
+        let (s1, s2) = (self.s1.abs(), self.s2.abs());
+        Some([
+            torque(&self.drives.torque[0]) + snap * (s1 + s2),
+            torque(&self.drives.torque[1]) + snap * s2,
+        ])
     }
 
     /// The joint `j` as [`Joint`].

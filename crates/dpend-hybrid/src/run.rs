@@ -255,7 +255,14 @@ enum SegmentEnd {
 /// Each mode is integrated by its own stepper with terminal events for the
 /// mode's switching functions ([`HybridPendulum::switching_function`]),
 /// located by Brent's method on the dense output to a few ulp of `t`; torque
-/// drive breakpoints (steps, table corners) end segments too. At a switch a
+/// drive breakpoints (steps, table corners) end segments too. A switching
+/// function that is zero where its segment starts (a joint set slipping
+/// from rest, a joint held exactly at its limit) belongs to the switch just
+/// made: its next crossing, which a fast pivot drive can bring within the
+/// first step, is bracketed on the step's dense output. With both joints
+/// stuck nothing moves and the steps grow without limit, so the holding
+/// torques, functions of time through the drives alone, are also searched
+/// between step ends with a bound on their curvature. At a switch a
 /// stopping joint's velocity is set to exactly zero and the next mode is
 /// chosen by [`decide`]; a stepper restarts from there with the previous
 /// step-size proposal. A run that switches more than 16 times at one instant
@@ -457,6 +464,8 @@ fn segment<St: Stepper<STATE_LEN>>(
     sink: &mut impl FnMut(&Record) -> ControlFlow<()>,
 ) -> Result<(f64, State, SegmentEnd), HybridError> {
     let sw = |t: f64, x: &State, j: usize| model.switching_function(t, x, mode, j);
+    let t_start = st.t();
+    let curvature = model.stuck_curvature_bound(mode);
     let mut g_prev = [sw(st.t(), st.y(), 0), sw(st.t(), st.y(), 1)];
     while !st.finished() {
         st.step()?;
@@ -467,10 +476,28 @@ fn segment<St: Stepper<STATE_LEN>>(
                 continue;
             };
             g_prev[j] = Some(g1);
-            if g0 >= 0.0 && g1 < 0.0 {
-                let xtol = 4.0 * f64::EPSILON * ta.abs().max(tb.abs());
-                let f = |tt: f64| sw(tt, &st.dense(tt), j).unwrap_or(0.0);
-                let tr = brent(f, ta, tb, g0, g1, xtol);
+            let xtol = 4.0 * f64::EPSILON * ta.abs().max(tb.abs());
+            let mut f = |tt: f64| sw(tt, &st.dense(tt), j).unwrap_or(0.0);
+            let bracket = match curvature {
+                // Both stuck: the interior of the step too.
+                Some(l2) if g0 >= 0.0 => Dips {
+                    l2: l2[j],
+                    slack: DIP_SLACK * model.friction().joints[j].breakaway(),
+                    floor: xtol,
+                }
+                .first_negative(&mut f, (ta, g0), (tb, g1)),
+                _ if g0 >= 0.0 && g1 < 0.0 => Some(if g0 == 0.0 && ta == t_start {
+                    // Zero where the segment starts: that is the switch just
+                    // decided (a joint leaving rest, a joint held exactly at
+                    // its limit), not the next one.
+                    leave_zero(&mut f, ta, tb, g1)
+                } else {
+                    (ta, tb, g0, g1)
+                }),
+                _ => None,
+            };
+            if let Some((a, b, fa, fb)) = bracket {
+                let tr = brent(f, a, b, fa, fb, xtol);
                 if hit.map_or(true, |(th, _)| tr < th) {
                     hit = Some((tr, j));
                 }
@@ -519,6 +546,94 @@ fn segment<St: Stepper<STATE_LEN>>(
     Ok((st.t(), *st.y(), SegmentEnd::Boundary))
 }
 
+/// Between step ends, a holding torque is looked for only where it may
+/// exceed the breakaway limit by more than this fraction of the limit.
+const DIP_SLACK: f64 = 1e-12;
+
+/// The search for a dip of a smooth function `g` below zero between two
+/// points where it is not negative, given a bound `l2` on `|g''|`.
+///
+/// Depth-first bisection, left half first: on an interval of width `w`, `g`
+/// lies above the smaller of its end values less `l2 w² / 8`, so an interval
+/// where that lower bound is above `−slack` is not looked into further: a
+/// dip below zero shallower than `slack` may go unseen (near a tangency `g`
+/// is zero to rounding over a stretch, where bisection without a slack
+/// would not end). A negative value at a step end is always a crossing.
+/// The search descends to a bracket `floor` wide around the first sign
+/// change it finds.
+///
+/// For the switching function `breakaway − |λ|` of a stuck joint the bound
+/// of `|λ̈|` serves: where `λ` changes sign `|λ|` has a kink, but that kink
+/// is a maximum of `g`, above the chord.
+struct Dips {
+    l2: f64,
+    slack: f64,
+    floor: f64,
+}
+
+impl Dips {
+    /// A bracket `(a, b, g(a), g(b))` of the first point of `[a, b]` where
+    /// `g` is negative, given `(a, g(a))` with `g(a) >= 0` and `(b, g(b))`;
+    /// `None` if none is found.
+    fn first_negative(
+        &self,
+        g: &mut impl FnMut(f64) -> f64,
+        (a, ga): (f64, f64),
+        (b, gb): (f64, f64),
+    ) -> Option<(f64, f64, f64, f64)> {
+        let w = b - a;
+        if gb >= 0.0 && ga.min(gb) - self.l2 * w * w / 8.0 > -self.slack {
+            return None;
+        }
+        let m = a + 0.5 * w;
+        if w <= self.floor || m <= a || m >= b {
+            return (gb < 0.0).then_some((a, b, ga, gb));
+        }
+        let gm = g(m);
+        if gm < 0.0 {
+            return self.first_negative(g, (a, ga), (m, gm));
+        }
+        // g(m) >= 0: a first sign change on [a, m] or else on [m, b].
+        self.first_negative(g, (a, ga), (m, gm))
+            .or_else(|| self.first_negative(g, (m, gm), (b, gb)))
+    }
+}
+
+/// A bracket `(a, b, g(a), g(b))` of the first crossing of `g` from
+/// positive to non-positive on `(ta, tb]`, for a switching function that is
+/// exactly zero at `ta`, the start of a segment, and negative (`g_tb`) at `tb`.
+///
+/// The mode was chosen so that `g` rises from that zero: a joint starting to
+/// slip from rest accelerates in the sense of its slip, so `sign · v` grows
+/// like `sign · v̇ (t − ta)`. Within one step it can still fall back through
+/// zero — a fast pivot drive reverses a joint in microseconds, long before
+/// an accurate step ends — and that later crossing is the next switch. It is
+/// bracketed on the dyadic points `ta + (tb − ta) 2⁻ᵏ`, smallest first. If
+/// `g` is not positive at the smallest of them, the mode does not leave the
+/// zero as decided and the switch is at `ta` itself (`a = b = ta`).
+fn leave_zero(g: &mut impl FnMut(f64) -> f64, ta: f64, tb: f64, g_tb: f64) -> (f64, f64, f64, f64) {
+    let h = tb - ta;
+    let mut points: Vec<f64> = (1..=60)
+        .rev()
+        .map(|k| ta + h * 0.5f64.powi(k))
+        .filter(|&s| s > ta && s < tb)
+        .collect();
+    points.dedup();
+    let mut last_positive: Option<(f64, f64)> = None;
+    for s in points {
+        let gs = g(s);
+        match last_positive {
+            None if gs <= 0.0 => return (ta, ta, 0.0, 0.0),
+            Some((a, ga)) if gs <= 0.0 => return (a, s, ga, gs),
+            _ => last_positive = Some((s, gs)),
+        }
+    }
+    match last_positive {
+        Some((a, ga)) => (a, tb, ga, g_tb),
+        None => (ta, ta, 0.0, 0.0),
+    }
+}
+
 /// [`run`] collecting every record.
 ///
 /// # Errors
@@ -540,4 +655,95 @@ pub fn solve(
         ControlFlow::Continue(())
     })?;
     Ok((s, w, rep))
+}
+
+#[cfg(test)]
+#[allow(clippy::unwrap_used)]
+mod tests {
+    use super::{leave_zero, Dips};
+
+    fn dips(l2: f64) -> Dips {
+        Dips {
+            l2,
+            slack: 1e-12,
+            floor: 1e-15,
+        }
+    }
+
+    #[test]
+    fn a_dip_between_the_ends_is_found_and_its_first_crossing_bracketed() {
+        // (t − 1)² − 1e-6 on [0, 3]: positive at both ends, below zero on
+        // (0.999, 1.001).
+        let mut n = 0;
+        let mut g = |t: f64| {
+            n += 1;
+            (t - 1.0) * (t - 1.0) - 1e-6
+        };
+        let (g0, g3) = (g(0.0), g(3.0));
+        let (a, b, ga, gb) = dips(2.0)
+            .first_negative(&mut g, (0.0, g0), (3.0, g3))
+            .unwrap();
+        assert!(ga >= 0.0 && gb < 0.0 && a <= 0.999 && 0.999 <= b, "{a} {b}");
+        assert!(b - a <= 1e-15, "{a} {b}");
+        // Two dips, (t − 1)² (t − 2)² − 1e-8 (|g''| <= 26 on [0, 3]): the first.
+        let mut g = |t: f64| ((t - 1.0) * (t - 2.0)).powi(2) - 1e-8;
+        let (g0, g3) = (g(0.0), g(3.0));
+        let (a, b, _, _) = dips(26.0)
+            .first_negative(&mut g, (0.0, g0), (3.0, g3))
+            .unwrap();
+        assert!((a - (1.0 - 1e-4)).abs() < 1e-6 && b < 1.0, "{a} {b}");
+        // A negative end: the first crossing is still the first dip's.
+        let g1 = g(1.0);
+        assert!(g1 < 0.0);
+        let (a, _, _, _) = dips(26.0)
+            .first_negative(&mut g, (0.0, g0), (1.0, g1))
+            .unwrap();
+        assert!((a - (1.0 - 1e-4)).abs() < 1e-6, "{a}");
+        assert!(n > 0);
+    }
+
+    #[test]
+    fn a_tangency_or_no_dip_ends_quickly_without_a_crossing() {
+        let mut n = 0;
+        let mut g = |t: f64| {
+            n += 1;
+            1.0 - (std::f64::consts::PI * t).sin().abs()
+        };
+        let (g0, g9) = (g(0.0), g(9.75));
+        // Tangent to zero at t = 0.5, 1.5, ...: no dip below −slack.
+        let r = dips(std::f64::consts::PI.powi(2)).first_negative(&mut g, (0.0, g0), (9.75, g9));
+        assert!(r.is_none(), "{r:?}");
+        eprintln!("tangency: {n} evaluations");
+        assert!(n < 20_000, "{n} evaluations");
+        // Far from zero: no bisection at all.
+        let mut m = 0;
+        let mut h = |t: f64| {
+            m += 1;
+            2.0 + t.sin()
+        };
+        assert!(dips(1.0)
+            .first_negative(&mut h, (0.0, 2.0), (1.0, 2.0 + 1f64.sin()))
+            .is_none());
+        assert_eq!(m, 0);
+    }
+
+    #[test]
+    fn leaving_zero_brackets_the_next_crossing_not_the_start() {
+        // t (1e-3 − t) on [0, 1]: zero at the start, rising, back at 1e-3.
+        let mut g = |t: f64| t * (1e-3 - t);
+        let g1 = g(1.0);
+        let (a, b, ga, gb) = leave_zero(&mut g, 0.0, 1.0, g1);
+        assert!(
+            a > 0.0 && ga > 0.0 && gb <= 0.0 && a < 1e-3 && 1e-3 <= b,
+            "{a} {b}"
+        );
+        // Falling from the start: the crossing is the start itself.
+        let mut g = |t: f64| -t;
+        assert_eq!(leave_zero(&mut g, 0.0, 1.0, -1.0), (0.0, 0.0, 0.0, 0.0));
+        // Away from t = 0 too (the points are not rounded to the start).
+        let mut g = |t: f64| (t - 5.0) * (5.0 + 1e-6 - t);
+        let g1 = g(5.001);
+        let (a, b, _, _) = leave_zero(&mut g, 5.0, 5.001, g1);
+        assert!(a > 5.0 && a < 5.0 + 1e-6 && 5.0 + 1e-6 <= b, "{a} {b}");
+    }
 }
