@@ -252,6 +252,13 @@ fn sample_times_are_exact_decimals_and_the_start_is_as_given() {
     let text = String::from_utf8(out).expect("utf8");
     let first: Vec<&str> = text.lines().nth(1).expect("row").split(',').collect();
     assert_eq!((first[3], first[4]), ("2.9", "0.0"));
+    // And its sample times are exact decimals too.
+    let out = stdout_of(&["simulate", "--preset", "paper-stiction-slow", "-q"]);
+    let text = String::from_utf8(out).expect("utf8");
+    for (k, l) in text.lines().skip(1).enumerate() {
+        let t = l.split(',').next().expect("t");
+        assert!(t.len() <= 6, "row {k}: t = {t}");
+    }
 }
 
 #[cfg(unix)]

@@ -3,7 +3,9 @@
 
 use crate::model::{HybridPendulum, JointMode, Mode, State, STATE_LEN};
 use dpend_models::Joint;
-use dpend_ode::{brent, dop853, Dop853, Dopri5, Dopri5Options, OdeError, Output, Stats, Stepper};
+use dpend_ode::{
+    brent, dop853, Dop853, Dopri5, Dopri5Options, Grid, OdeError, Output, Stats, Stepper,
+};
 use std::ops::ControlFlow;
 use thiserror::Error;
 
@@ -138,19 +140,24 @@ pub struct Report {
 /// The lazily generated output times.
 struct Schedule<'o> {
     out: &'o Output,
-    t0: f64,
     t_end: f64,
     k: usize,
     done_end: bool,
+    /// The times of [`Output::Every`], exact to its decimal step.
+    grid: Option<Grid>,
 }
 
 impl Schedule<'_> {
+    fn every(&self, k: usize) -> f64 {
+        self.grid.map_or(f64::NAN, |g| g.at(k as u64))
+    }
+
     fn peek(&self) -> Option<f64> {
         match self.out {
             Output::Steps | Output::End => None,
             Output::At(ts) => ts.get(self.k).copied(),
-            Output::Every(dt) => {
-                let t = self.t0 + (self.k as f64) * dt;
+            Output::Every(_) => {
+                let t = self.every(self.k);
                 if t < self.t_end {
                     Some(t)
                 } else if !self.done_end {
@@ -162,8 +169,8 @@ impl Schedule<'_> {
         }
     }
     fn advance(&mut self) {
-        if let Output::Every(dt) = self.out {
-            if self.t0 + (self.k as f64) * dt >= self.t_end {
+        if let Output::Every(_) = self.out {
+            if self.every(self.k) >= self.t_end {
                 self.done_end = true;
             }
         }
@@ -314,10 +321,13 @@ pub fn run(
     }
     let mut sched = Schedule {
         out: output,
-        t0,
         t_end,
         k: 0,
         done_end: false,
+        grid: match output {
+            Output::Every(dt) => Some(Grid::new(t0, *dt, 1.0)),
+            _ => None,
+        },
     };
     let breakpoints: Vec<f64> = model
         .drives()
