@@ -19,7 +19,7 @@
 //! every lane is done. Which lane a pendulum lands in never changes its
 //! bits.
 
-use crate::engine::{coefficients, member_rhs, set_coefficients, Member, Quantity};
+use crate::common::{coefficients, member_rhs, set_coefficients, Member, Quantity};
 use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_models::Pendulum;
 use dpend_ode::arith::madd;

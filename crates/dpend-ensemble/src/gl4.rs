@@ -22,7 +22,7 @@
 //! single solver returns an error) is marked failed: its state becomes NaN
 //! and it takes no further part.
 
-use crate::engine::{
+use crate::common::{
     coefficients, crossing, member_rhs, next_step, set_coefficients, Member, Quantity,
 };
 use crate::lanes::{rhs_guarded, Coeffs, State, LANES, V};

@@ -41,6 +41,7 @@
 //! # Ok::<(), dpend_models::ModelError>(())
 //! ```
 
+mod common;
 pub mod dp5;
 pub mod engine;
 pub mod gl4;
