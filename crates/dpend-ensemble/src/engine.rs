@@ -301,7 +301,7 @@ impl Tile {
 /// # Panics
 /// If `out.len() != members.len() * q.width()`.
 ///
-/// The work runs inside [`pulp::Arch::dispatch`]: on a CPU with AVX2+FMA
+/// The work runs inside `pulp::Arch::dispatch`: on a CPU with AVX2+FMA
 /// (x86-64-v3) or AVX-512 (v4) the whole tile loop is compiled a second and
 /// third time with those features enabled and chosen at run time, so the
 /// lane loops use 256- or 512-bit vectors in a portable build. The

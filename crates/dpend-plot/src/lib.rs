@@ -1,7 +1,7 @@
 //! # dpend-plot: pictures of the double pendulum
 //!
 //! Every figure of the seed paper (and a few it should have had) drawn with
-//! [`plotters`], plus animations:
+//! [`plotters`](https://docs.rs/plotters/0.3), plus animations:
 //!
 //! - [`Trace`]: the path of the outer bob (optionally the inner one),
 //!   coloured by time, inside the circle it can reach (Figures 1, 2);
