@@ -4,7 +4,7 @@
 //! run.
 //!
 //! The schema is the CLI's: `ScenarioFile` and its sections in
-//! `src/config.rs` (`[model]`, `[initial]`, `[solver]`) and `src/friction.rs`
+//! `src/scenario.rs` (`[model]`, `[initial]`, `[solver]`, `[friction]`, `[drive]`)
 //! (`[friction]`, `[drive]`). The file is parsed with `deny_unknown_fields`,
 //! so a misspelt or unknown key fails the run (checked below too).
 
