@@ -2,6 +2,7 @@
 
 use crate::args::{IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
 use crate::error::UsageError;
+use crate::error::{note, say};
 use crate::scenario::{layered, start_warnings};
 use clap::Args;
 use dpend::analysis::classify::{classify, ClassifyOptions};
@@ -59,7 +60,7 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
     for w in start_warnings(&p, &y0, l.preset_name()) {
-        eprintln!("warning: {w}");
+        note!("warning: {w}");
     }
     let opts = ClassifyOptions {
         duration: args.t_end.unwrap_or(ClassifyOptions::default().duration),
@@ -85,11 +86,11 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
             },
             "reasons": c.reasons,
         });
-        println!("{v}");
+        say!("{v}");
     } else {
-        println!("{}", c.motion.name());
+        say!("{}", c.motion.name());
         for r in &c.reasons {
-            println!("  - {r}");
+            say!("  - {r}");
         }
     }
     Ok(())

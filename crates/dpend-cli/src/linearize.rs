@@ -2,6 +2,7 @@
 //! equilibrium, and the error of the linear model.
 
 use crate::args::{Format, ModelArgs, SolverArgs, StateArgs};
+use crate::error::note;
 use crate::error::UsageError;
 use crate::output::with_exporter;
 use crate::scenario::{layered, Layered, Sources};
@@ -155,6 +156,10 @@ pub struct LinerrArgs {
     #[arg(long, short = 'q')]
     pub quiet: bool,
 }
+
+/// Memory of one linerr sample: time, the nonlinear and the linear state,
+/// the error, with the vectors' slack.
+pub const LINERR_SAMPLE_BYTES: f64 = 160.0;
 
 fn model_only(
     preset: &Option<String>,
@@ -465,6 +470,11 @@ pub fn linerr(args: &LinerrArgs) -> anyhow::Result<()> {
         dt: args.dt.unwrap_or(d.dt),
         integrator: args.tol.map_or(d.integrator, Integrator::dop853),
     };
+    crate::error::check_memory(
+        deflections.len() as f64 * (opts.t_end / opts.dt + 1.0),
+        LINERR_SAMPLE_BYTES,
+        "`--t-end` / `--dt` (times the deflections)",
+    )?;
     let series = linearization_error(&p, &deflections, &opts).map_err(usage_or)?;
     let meta = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
@@ -521,7 +531,7 @@ pub fn linerr(args: &LinerrArgs) -> anyhow::Result<()> {
     })?;
     if !args.quiet {
         for s in &series {
-            eprintln!(
+            note!(
                 "deflection {:.6} rad ({:.4} deg): max error {:.3e} rad over {} s",
                 s.deflection,
                 s.deflection.to_degrees(),

@@ -1,6 +1,7 @@
 //! `dpend lyapunov`.
 
 use crate::args::{Format, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::note;
 use crate::error::{Num, UsageError};
 use crate::output::with_exporter;
 use crate::scenario::{layered, start_warnings};
@@ -193,7 +194,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
     let integrator = l.integrator(1e-10)?;
     if !args.quiet {
         for w in start_warnings(&p, &y0, l.preset_name()) {
-            eprintln!("warning: {w}");
+            note!("warning: {w}");
         }
     }
     let mut meta = json!({
@@ -235,7 +236,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
                 Ok(())
             })?;
             if !args.quiet {
-                eprintln!(
+                note!(
                     "largest Lyapunov exponent (Benettin): {:.6} ± {:.6} 1/s over {} s after a {} s transient ({} evaluations)",
                     r.exponent, r.uncertainty, r.averaging_time, opts.transient, r.stats.n_eval
                 );
@@ -270,13 +271,8 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
                 direction: None,
                 integrator,
             };
-            if opts.duration / opts.dt > 1e8 {
-                return Err(UsageError(format!(
-                    "`dt` = {} gives more than 1e8 samples over {} s; choose a larger dt",
-                    opts.dt, opts.duration
-                ))
-                .into());
-            }
+            // The series (t, ln d) and the fit's copy of it.
+            crate::error::check_memory(opts.duration / opts.dt + 1.0, 64.0, "`--t-end` / `--dt`")?;
             meta["estimator"] = json!({"method": "separation", "d0": opts.d0, "duration": opts.duration, "dt": opts.dt});
             let r = separation(&p, 0.0, y0, &opts).map_err(usage_or)?;
             let f = &r.fit;
@@ -293,7 +289,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
                 Ok(())
             })?;
             if !args.quiet {
-                eprintln!(
+                note!(
                     "separation growth rate (the paper's §5.4 fit of ln d over t in [{:.3}, {:.3}] s, {} points): {:.6} 1/s; \
                      standard error of the fitted slope {:.6} 1/s (the scatter of the points about the line, \
                      not the exponent's uncertainty: that is dominated by the choice of --fit and --d0; \
@@ -341,7 +337,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
                     .zip(&r.uncertainty)
                     .map(|(l, u)| format!("{l:.5} ± {u:.5}"))
                     .collect();
-                eprintln!(
+                note!(
                     "Lyapunov spectrum: {} (sum {:.3e} ± {:.1e}) 1/s over {} s ({} evaluations)",
                     parts.join(", "),
                     r.sum,

@@ -1,6 +1,9 @@
 //! `dpend`: the command line of the double-pendulum toolkit.
 //!
-//! A thin binary: parse (clap), check (`config`), run (`simulate`), report.
+//! A thin binary: parse (clap), check (`scenario`), run (one module per
+//! command), report. Nothing is printed with `println!`: stdout goes
+//! through `say!` (a write error returns an error), stderr through `note!`
+//! (best effort).
 //! Exit codes: 0 success (also when the reader of stdout goes away), 1 a
 //! runtime error, 2 a usage error (bad flags, bad values, bad scenario file).
 
@@ -24,29 +27,77 @@ mod scenario;
 mod serve;
 mod simulate;
 
+use crate::error::{note, say};
 use clap::Parser;
 use std::process::ExitCode;
 
-fn presets() {
-    println!("{:<26} DESCRIPTION", "NAME");
+fn presets() -> anyhow::Result<()> {
+    say!("{:<26} DESCRIPTION", "NAME");
     for p in dpend::models::PRESETS {
-        println!(
+        say!(
             "{:<26} {}",
             p.name,
             p.summary.split_whitespace().collect::<Vec<_>>().join(" ")
         );
     }
-    println!();
-    println!("Run one with: dpend simulate --preset NAME   (flags override its values)");
+    say!();
+    say!("Run one with: dpend simulate --preset NAME   (flags override its values)");
+    Ok(())
+}
+
+/// `--flag -1e-3` as `--flag=-1e-3`: clap takes `-1e-3` for a short flag
+/// (its negative-number test knows no exponents), so a negative number in
+/// scientific notation after a long option is joined to it. Everything else
+/// is passed on as it is.
+fn join_negative_numbers(args: Vec<std::ffi::OsString>) -> Vec<std::ffi::OsString> {
+    let mut out: Vec<std::ffi::OsString> = Vec::with_capacity(args.len());
+    for a in args {
+        let joined = match (out.last().and_then(|p| p.to_str()), a.to_str()) {
+            (Some(prev), Some(v))
+                if prev.starts_with("--")
+                    && prev.len() > 2
+                    && !prev.contains('=')
+                    && v.starts_with('-')
+                    && v.len() > 1
+                    && v.parse::<f64>().is_ok() =>
+            {
+                Some(format!("{prev}={v}"))
+            }
+            _ => None,
+        };
+        match joined {
+            Some(j) => {
+                out.pop();
+                out.push(j.into());
+            }
+            None => out.push(a),
+        }
+    }
+    out
 }
 
 fn main() -> ExitCode {
-    let cli = cli::Cli::parse();
-    let result = match &cli.command {
-        cli::Command::Presets => {
-            presets();
-            Ok(())
+    let argv = join_negative_numbers(std::env::args_os().collect());
+    let cli = match cli::Cli::try_parse_from(argv) {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout (exit 0), usage errors to stderr
+            // (exit 2). A closed stdout is not a failure; a full one is
+            // (exit 1); a usage error keeps its 2 even when stderr is full.
+            let code = e.exit_code();
+            return match e.print() {
+                Ok(()) => ExitCode::from(code as u8),
+                Err(_) if e.use_stderr() => ExitCode::from(code as u8),
+                Err(io) if io.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+                Err(io) => {
+                    note!("error: cannot write to stdout: {io}");
+                    ExitCode::FAILURE
+                }
+            };
         }
+    };
+    let result = match &cli.command {
+        cli::Command::Presets => presets(),
         cli::Command::Simulate(args) => simulate::simulate(args),
         cli::Command::Poincare(args) => poincare::poincare(args),
         cli::Command::Lyapunov(args) => lyapunov::lyapunov(args),
@@ -63,7 +114,7 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) if simulate::is_broken_pipe(&e) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            note!("error: {e:#}");
             if e.downcast_ref::<error::UsageError>().is_some() {
                 ExitCode::from(2)
             } else {

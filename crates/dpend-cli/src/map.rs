@@ -5,6 +5,7 @@
 //! `dpend map poincare`, the fixed-energy Poincaré ensemble.
 
 use crate::args::{DirectionArg, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::note;
 use crate::error::{Num, UsageError};
 use crate::output::{commit_all, Staged};
 use crate::scenario::{layered, Sources};
@@ -695,7 +696,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     }
     commit_all(files)?;
     if !args.quiet {
-        eprintln!(
+        note!(
             "map {}: {} x {} rows {}..{} in {:.2} s -> {}",
             args.kind.name(),
             x.n,

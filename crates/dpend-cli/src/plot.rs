@@ -4,6 +4,7 @@ use crate::args::{
     FrictionArgs, IntegratorArg, MethodArg, ScenarioArgs, SolverArgs, MAP_MAX_CROSSINGS,
     MAP_SEED_ANGLE, MAP_SEED_OMEGA, MAP_T_END,
 };
+use crate::error::note;
 use crate::error::{Num, UsageError};
 use crate::scenario::{layered, start_warnings, Layered};
 use clap::{Args, ValueEnum};
@@ -223,7 +224,10 @@ fn samples(
 ) -> anyhow::Result<(Vec<f64>, Vec<[f64; 4]>)> {
     if t_end / dt > 2e6 {
         return Err(usage(format!(
-            "`dt` = {dt} gives more than 2e6 samples over t_end = {t_end}; choose a larger dt"
+            "`--t-end` / `--dt` = {} / {} give more than 2e6 samples, more than a picture can show; \
+             raise --dt or lower --t-end",
+            Num(t_end),
+            Num(dt)
         )));
     }
     let (mut t, mut y) = (Vec::new(), Vec::new());
@@ -273,7 +277,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             let y0 = l.initial_state(&p)?;
             if !args.quiet {
                 for w in start_warnings(&p, &y0, l.preset_name()) {
-                    eprintln!("warning: {w}");
+                    note!("warning: {w}");
                 }
             }
             Some(y0)
@@ -425,7 +429,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 };
                 let map = fixed_energy_map(&p, &sec, e, &seeds, &run).map_err(usage_or)?;
                 if !args.quiet {
-                    eprintln!(
+                    note!(
                         "fixed-energy map at E = {e} J: {} of {} seeds inside the allowed region, {} crossings",
                         map.seeds.len(),
                         seeds.len(),
@@ -450,7 +454,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 };
                 let c = section_orbit(&p, y0, &sec, &run).map_err(usage_or)?;
                 if !args.quiet {
-                    eprintln!("{} crossings of θ2 = 0 up to t = {} s", c.len(), run.t_end);
+                    note!("{} crossings of θ2 = 0 up to t = {} s", c.len(), run.t_end);
                 }
                 (
                     c.iter().map(|c| (0, c.point)).collect(),
@@ -478,6 +482,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 integrator: integ,
                 ..d
             };
+            crate::error::check_memory(sep.duration / sep.dt + 1.0, 64.0, "`--t-end` / `--dt`")?;
             let s = separation(&p, 0.0, y0, &sep).map_err(usage_or)?;
             let b = BenettinOptions::default();
             let ben = BenettinOptions {
@@ -488,7 +493,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             };
             let r = largest_exponent(&p, 0.0, y0, &ben).map_err(usage_or)?;
             if !args.quiet {
-                eprintln!(
+                note!(
                     "separation slope {:.4} 1/s over [{:.2}, {:.2}] s; Benettin λ1 = {:.4} ± {:.4} 1/s over {} s",
                     s.fit.slope, s.fit.from, s.fit.to, r.exponent, r.uncertainty, ben.duration
                 );
@@ -549,7 +554,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             let [a, b] = fig.stuck_fraction();
             emit(args, &fig, &theme)?;
             if !args.quiet {
-                eprintln!(
+                note!(
                     "stuck {:.0} % (shoulder) and {:.0} % (elbow) of the time",
                     100.0 * a,
                     100.0 * b
@@ -582,6 +587,11 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 dt: l.dt()?,
                 ..d
             };
+            crate::error::check_memory(
+                list.len() as f64 * (opts.t_end / opts.dt + 1.0),
+                crate::linearize::LINERR_SAMPLE_BYTES,
+                "`--t-end` / `--dt` (times the deflections)",
+            )?;
             let series = linearization_error(&p, &list, &opts).map_err(usage_or)?;
             let fig = LinErrPlot {
                 series: series
@@ -600,7 +610,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
         }
     }
     if !args.quiet {
-        eprintln!("wrote {}", args.output.display());
+        note!("wrote {}", args.output.display());
     }
     Ok(())
 }
@@ -653,6 +663,14 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
         ..AnimationOptions::default()
     };
     opts.validate().map_err(plot_err)?;
+    // A frame shows speed/fps simulated seconds: beyond 1000x the motion is
+    // a blur and the simulated span (duration × speed) unbounded work.
+    if !(args.speed > 0.0 && args.speed <= 1000.0) {
+        return Err(usage(format!(
+            "invalid value for `speed`: {} (must be in (0, 1000] simulated seconds per second of playback)",
+            Num(args.speed)
+        )));
+    }
     if !(1..=500).contains(&args.ensemble) {
         return Err(usage(format!(
             "invalid value for `ensemble`: {} (must be between 1 and 500)",
@@ -682,7 +700,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     let integ = l.integrator(1e-10)?;
     if !args.quiet {
         for w in start_warnings(&p, &y0, l.preset_name()) {
-            eprintln!("warning: {w}");
+            note!("warning: {w}");
         }
     }
     // Members start spread apart in θ1 (same velocities).
@@ -749,7 +767,7 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     bar.finish_and_clear();
     let timing = timing?;
     if !args.quiet {
-        eprintln!(
+        note!(
             "wrote {} ({} frames, {}x{} at {} fps; physics {:.2} s, drawing {:.2} s, encoding {:.2} s)",
             args.output.display(),
             timing.frames,
@@ -795,6 +813,8 @@ fn stiction(
     };
     let t_end = l.t_end(true, 25.0)?;
     let dt = l.dt()?;
+    // A sample: the automaton's state, mode and time, and the figure's copy.
+    crate::error::check_memory(t_end / dt + 1.0, 160.0, "`--t-end` / `--dt`")?;
     let x0 = model.state_from_canonical(&y0);
     let (samples, _, _) = hybrid::solve(&model, 0.0, x0, t_end, &Output::Every(dt), &opts)?;
     let mut fig = dpend_plot::StictionPlot {

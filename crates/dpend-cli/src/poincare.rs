@@ -4,6 +4,7 @@ use crate::args::{
     DirectionArg, Format, ScenarioArgs, SolverArgs, MAP_MAX_CROSSINGS, MAP_SEED_ANGLE,
     MAP_SEED_OMEGA, MAP_T_END,
 };
+use crate::error::note;
 use crate::error::UsageError;
 use crate::output::with_exporter;
 use crate::scenario::{layered, start_warnings};
@@ -257,7 +258,7 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
             Ok(())
         })?;
         if !args.quiet {
-            eprintln!(
+            note!(
                 "fixed-energy map at E = {}: {} of {} seeds inside the allowed region, {} crossings ({})",
                 crate::error::Num(e),
                 result.seeds.len(),
@@ -271,7 +272,7 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
     let y0 = l.initial_state(&p)?;
     if !args.quiet {
         for w in start_warnings(&p, &y0, l.preset_name()) {
-            eprintln!("warning: {w}");
+            note!("warning: {w}");
         }
     }
     let n = with_exporter(args.format, args.output.as_deref(), |exp| {
@@ -297,7 +298,7 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         Ok(n)
     })?;
     if !args.quiet {
-        eprintln!(
+        note!(
             "{n} crossings of {} = {} up to t = {} ({})",
             sec.coord.name(),
             sec.value,

@@ -129,9 +129,44 @@ impl ScenarioFile {
 /// # Errors
 /// A [`UsageError`] naming the file and, for TOML errors, the line and field.
 pub fn read_scenario(path: &Path) -> Result<ScenarioFile, UsageError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| UsageError(format!("cannot read scenario file {}: {e}", path.display())))?;
+    let text = read_limited(path, SCENARIO_LIMIT, "scenario file")?;
     toml::from_str(&text).map_err(|e| UsageError(format!("scenario file {}: {e}", path.display())))
+}
+
+/// The largest scenario file read, bytes (1 MiB: a scenario is a page).
+pub const SCENARIO_LIMIT: u64 = 1 << 20;
+/// The largest torque table read, bytes (64 MiB: ~2 million rows).
+pub const TABLE_LIMIT: u64 = 64 << 20;
+
+/// The text of `path`, at most `limit` bytes: a larger file (or an endless
+/// one, like /dev/zero) is refused after reading `limit + 1` bytes.
+///
+/// # Errors
+/// A [`UsageError`] naming the file (`what`) and the problem.
+pub fn read_limited(path: &Path, limit: u64, what: &str) -> Result<String, UsageError> {
+    use std::io::Read;
+    let cannot =
+        |e: std::io::Error| UsageError(format!("cannot read {what} {}: {e}", path.display()));
+    let file = std::fs::File::open(path).map_err(cannot)?;
+    if file.metadata().map_err(cannot)?.is_dir() {
+        return usage(format!(
+            "cannot read {what} {}: it is a folder",
+            path.display()
+        ));
+    }
+    let mut bytes = Vec::new();
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(cannot)?;
+    if bytes.len() as u64 > limit {
+        return usage(format!(
+            "{what} {} is larger than {} MiB, the most dpend reads",
+            path.display(),
+            limit >> 20
+        ));
+    }
+    String::from_utf8(bytes)
+        .map_err(|_| UsageError(format!("{what} {} is not UTF-8 text", path.display())))
 }
 
 /// Velocities or momenta, as a layer gives them.
@@ -727,9 +762,8 @@ fn parse_torque(joint: Joint, spec: &str) -> Result<TorqueDrive, UsageError> {
             TorqueDrive::step(v[0], v[1], v[2]).map_err(err)
         }
         "table" => {
-            let text = std::fs::read_to_string(rest.trim()).map_err(|e| {
-                UsageError(format!("{what}: cannot read torque table {}: {e}", rest.trim()))
-            })?;
+            let text = read_limited(Path::new(rest.trim()), TABLE_LIMIT, "torque table")
+                .map_err(|e| UsageError(format!("{what}: {e}")))?;
             Table::from_csv(&text)
                 .map(TorqueDrive::Table)
                 .map_err(|e| UsageError(format!("{what}: {} {e}", rest.trim())))

@@ -1,5 +1,6 @@
 //! `dpend serve`: the live browser view (crate `dpend-server`).
 
+use crate::error::{note, say};
 use clap::Args;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 
@@ -27,14 +28,14 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             .map_err(|e| anyhow::anyhow!("cannot listen on {addr}: {e}"))?;
         let local = listener.local_addr()?;
         if let Some(w) = dpend_server::bind_warning(&local) {
-            eprintln!("{w}");
+            note!("{w}");
         }
         let host = match local.ip() {
             ip if ip.is_unspecified() => "127.0.0.1".to_owned(),
             IpAddr::V6(ip) => format!("[{ip}]"),
             IpAddr::V4(ip) => ip.to_string(),
         };
-        println!(
+        say!(
             "dpend serve: open http://{host}:{}/  (Ctrl-C stops)",
             local.port()
         );
@@ -44,7 +45,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
             dpend_server::ctrl_c(),
         )
         .await?;
-        eprintln!("dpend serve: stopped");
+        note!("dpend serve: stopped");
         anyhow::Ok(())
     })?;
     Ok(())

@@ -4,6 +4,7 @@
 //! failure ends the output cleanly and says so.
 
 use crate::args::{Format, FrictionArgs, MethodArg, ScenarioArgs, SolverArgs};
+use crate::error::note;
 use crate::error::{usage, Num, UsageError};
 use crate::output::{row, with_exporter, Exporter, COLUMNS};
 use crate::scenario::{layered, start_warnings, Forces, Method};
@@ -161,7 +162,7 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
     let cfg = resolve(args)?;
     if !args.quiet {
         for w in &cfg.warnings {
-            eprintln!("warning: {w}");
+            note!("warning: {w}");
         }
     }
     let done = with_exporter(args.format, args.output.as_deref(), |exp| {
@@ -193,7 +194,7 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
         }
     })?;
     if !args.quiet {
-        eprintln!("{}", done.line);
+        note!("{}", done.line);
     }
     Ok(())
 }

@@ -358,7 +358,10 @@ fn every_documented_dpend_command_runs() {
         let cmd = match kind_of(doc) {
             Kind::Here(cmd) => cmd,
             Kind::Skip(why) => {
-                eprintln!("   not run  {}:{}  {} ({why})", doc.file, doc.line, doc.text);
+                eprintln!(
+                    "   not run  {}:{}  {} ({why})",
+                    doc.file, doc.line, doc.text
+                );
                 continue;
             }
             Kind::Slow(_) => continue,

@@ -4,8 +4,8 @@
 //! run.
 //!
 //! The schema is the CLI's: `ScenarioFile` and its sections in
-//! `src/scenario.rs` (`[model]`, `[initial]`, `[solver]`, `[friction]`, `[drive]`)
-//! (`[friction]`, `[drive]`). The file is parsed with `deny_unknown_fields`,
+//! `src/scenario.rs` (`[model]`, `[initial]`, `[solver]`, `[friction]`, `[drive]`).
+//! The file is parsed with `deny_unknown_fields`,
 //! so a misspelt or unknown key fails the run (checked below too).
 
 use assert_cmd::Command;
