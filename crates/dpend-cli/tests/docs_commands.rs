@@ -11,7 +11,8 @@
 //! Shrinking: a documented benchmark is run as written but smaller (the
 //! rules are [`shrink`]'s: grids of more than 16 points per axis become 16,
 //! end times over 200 s become 200 s (20 s for the members of a map),
-//! crossings over 50 become 50, playback over 4 s becomes 4 s), so
+//! crossings over 50 become 50, an animation is 2 s at 10 frames per
+//! second), so
 //! that the whole set runs in a debug build in a few minutes; `dpend serve`
 //! runs on a free port until it prints its address. `cargo test
 //! --workspace` is this test's own command and is not run again from here.
@@ -44,10 +45,7 @@ struct Documented {
 fn starts_like_a_command(s: &str) -> bool {
     let mut rest = s;
     // Leading environment assignments: NAME=value ...
-    loop {
-        let Some((word, tail)) = rest.split_once(' ') else {
-            break;
-        };
+    while let Some((word, tail)) = rest.split_once(' ') {
         let is_assign = word.split_once('=').is_some_and(|(k, _)| {
             !k.is_empty() && k.chars().all(|c| c.is_ascii_uppercase() || c == '_')
         });
@@ -155,7 +153,7 @@ fn without_comment(s: &str) -> (String, Option<String>) {
 
 /// Make a documented command small enough for a debug build, keeping what
 /// it does: grids of at most 16 points per axis, at most 200 s of simulated
-/// time (20 s per member of a `dpend map`, 50 crossings), at most 4 s of
+/// time (20 s per member of a `dpend map`, 50 crossings), an animation of 2 s
 /// animation.
 fn shrink(cmd: &str) -> String {
     let is_map = cmd.contains("dpend map ");
@@ -169,7 +167,8 @@ fn shrink(cmd: &str) -> String {
         let cap = match w {
             "--t-end" => Some(t_cap),
             "--crossings" | "--max-crossings" => Some(50.0),
-            "--duration" if cmd.contains("dpend animate") => Some(4.0),
+            "--duration" if cmd.contains("dpend animate") => Some(2.0),
+            "--fps" if cmd.contains("dpend animate") => Some(10.0),
             _ => None,
         };
         if let (Some(cap), Some(v)) = (cap, next_num) {
@@ -194,8 +193,16 @@ fn shrink(cmd: &str) -> String {
         out.push(grid);
         k += 1;
     }
-    // A map's default end time (10 s, or 1000 for `map poincare`) is capped too.
-    let s = out.join(" ");
+    // A map's default end time (10 s, or 1000 for `map poincare`) is capped
+    // too, and an animation is 2 s at 10 frames per second unless it says.
+    let mut s = out.join(" ");
+    if s.contains("dpend animate") {
+        for (flag, v) in [("--duration", "2"), ("--fps", "10")] {
+            if !s.contains(flag) {
+                s = s.replacen("dpend animate", &format!("dpend animate {flag} {v}"), 1);
+            }
+        }
+    }
     if is_map
         && !s.contains("--t-end")
         && !s.contains(" merge ")
@@ -234,6 +241,8 @@ fn run(cmd: &str, dir: &Path, path: &str, limit: Duration) -> (Option<i32>, Stri
         .arg(cmd)
         .current_dir(dir)
         .env("PATH", path)
+        // The one documented job script (docs/ensembles.md) is an array job.
+        .env("SLURM_ARRAY_TASK_ID", "1")
         .stdin(Stdio::null())
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -308,7 +317,11 @@ fn kind_of(doc: &Documented) -> Kind {
     // `cargo run --release -p dpend-cli -- ARGS` is `dpend ARGS` (the README
     // says so); the build it implies is the one this test runs on.
     let cmd = cmd.replace("cargo run --release -p dpend-cli -- ", "dpend ");
-    if cmd.contains("cargo ") || cmd.contains("scripts/bench-") || cmd.contains("e2e/run.sh") {
+    if cmd.contains("cargo ")
+        || cmd.contains("scripts/bench-")
+        || cmd.contains("scripts/check-doc-links")
+        || cmd.contains("e2e/run.sh")
+    {
         return Kind::Slow(cmd);
     }
     Kind::Here(shrink(&cmd))
