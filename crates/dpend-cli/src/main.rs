@@ -25,6 +25,7 @@ mod plot;
 mod poincare;
 mod scenario;
 mod serve;
+mod signals;
 mod simulate;
 
 use crate::error::{note, say};
@@ -77,6 +78,7 @@ fn join_negative_numbers(args: Vec<std::ffi::OsString>) -> Vec<std::ffi::OsStrin
 }
 
 fn main() -> ExitCode {
+    signals::install();
     let argv = join_negative_numbers(std::env::args_os().collect());
     let cli = match cli::Cli::try_parse_from(argv) {
         Ok(cli) => cli,

@@ -205,6 +205,8 @@ pub fn with_exporter<T>(
 pub struct Staged {
     path: std::path::PathBuf,
     tmp: tempfile::NamedTempFile,
+    /// Removal of `tmp` on SIGINT/SIGTERM (`crate::signals`).
+    _ticket: crate::signals::Ticket,
 }
 
 impl Staged {
@@ -237,6 +239,7 @@ impl Staged {
             .with_context(|| format!("cannot create a file in {}", dir.display()))?;
         Ok(Staged {
             path: path.to_path_buf(),
+            _ticket: crate::signals::register(tmp.path()),
             tmp,
         })
     }
@@ -258,6 +261,7 @@ impl Staged {
     pub fn commit(self) -> anyhow::Result<()> {
         use anyhow::Context;
         self.tmp.as_file().sync_all().ok();
+        let _hold = crate::signals::hold();
         let path = self.path;
         self.tmp
             .persist(&path)
@@ -274,6 +278,9 @@ impl Staged {
 /// An I/O error naming the file that could not be written.
 pub fn commit_all(files: Vec<Staged>) -> anyhow::Result<()> {
     use anyhow::Context;
+    struct StagedParts {
+        tmp: tempfile::NamedTempFile,
+    }
     /// A file renamed into place, and the one it replaced, set aside.
     struct Done {
         path: std::path::PathBuf,
@@ -294,9 +301,14 @@ pub fn commit_all(files: Vec<Staged>) -> anyhow::Result<()> {
     for f in &files {
         f.tmp.as_file().sync_all().ok();
     }
+    // The tickets outlive the hold (dropping one takes the lock it holds).
+    let mut tickets = Vec::with_capacity(files.len());
+    let _hold = crate::signals::hold();
     let mut done: Vec<Done> = Vec::new();
     for f in files {
-        let path = f.path.clone();
+        let Staged { path, tmp, _ticket } = f;
+        tickets.push(_ticket);
+        let f = StagedParts { tmp };
         let step = (|| -> anyhow::Result<Done> {
             // Set the file being replaced aside, to restore it on failure.
             let old = if path.is_file() {

@@ -91,6 +91,7 @@ fn commands_of(file: &str, text: &str) -> Vec<Documented> {
             while s.ends_with('\\') && i + 1 < lines.len() {
                 i += 1;
                 s.pop();
+                s.truncate(s.trim_end().len());
                 s.push(' ');
                 s.push_str(lines[i].trim());
             }
@@ -154,7 +155,7 @@ fn without_comment(s: &str) -> (String, Option<String>) {
 /// Make a documented command small enough for a debug build, keeping what
 /// it does: grids of at most 16 points per axis, at most 200 s of simulated
 /// time (20 s per member of a `dpend map`, 50 crossings), an animation of 2 s
-/// animation.
+/// (10 frames per second).
 fn shrink(cmd: &str) -> String {
     let is_map = cmd.contains("dpend map ");
     let t_cap = if is_map { 20.0 } else { 200.0 };

@@ -264,3 +264,87 @@ fn requests_beyond_the_memory_cap_are_refused_up_front() {
         .code(2)
         .stderr(predicate::str::contains("speed"));
 }
+
+/// Start `args` with the output in a fresh folder, wait until its temporary
+/// file exists, send `signal`: the exit code and what is left in the folder.
+fn interrupted(args: &[&str], signal: &str) -> (Option<i32>, Vec<String>) {
+    let dir = tempfile::tempdir().expect("tmp");
+    let mut child = std::process::Command::new(bin())
+        .args(args)
+        .current_dir(dir.path())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .expect("spawn");
+    let t0 = std::time::Instant::now();
+    let listing = |d: &std::path::Path| -> Vec<String> {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .expect("dir")
+            .filter_map(|e| e.ok().map(|e| e.file_name().to_string_lossy().into_owned()))
+            .collect();
+        v.sort();
+        v
+    };
+    while listing(dir.path()).is_empty() && t0.elapsed().as_secs() < 30 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    assert!(
+        !listing(dir.path()).is_empty(),
+        "{args:?}: no temporary file appeared"
+    );
+    // Let it write for a moment.
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let killed = std::process::Command::new("kill")
+        .args([signal, &child.id().to_string()])
+        .status()
+        .expect("kill");
+    assert!(killed.success());
+    let status = child.wait().expect("wait");
+    (status.code(), listing(dir.path()))
+}
+
+#[test]
+fn sigint_and_sigterm_remove_the_temporary_files() {
+    let runs: [&[&str]; 3] = [
+        &[
+            "simulate",
+            "--preset",
+            "problem-s",
+            "--t-end",
+            "1e6",
+            "-q",
+            "-o",
+            "s.csv",
+        ],
+        &[
+            "poincare",
+            "--preset",
+            "problem-s",
+            "--t-end",
+            "1e7",
+            "-q",
+            "-o",
+            "p.csv",
+        ],
+        &[
+            "map",
+            "flip",
+            "--x",
+            "theta1=-3:3:2048",
+            "--y",
+            "theta2=-3:3:2048",
+            "--t-end",
+            "100",
+            "--quiet",
+            "-o",
+            "m.npy",
+        ],
+    ];
+    for args in runs {
+        for (signal, code) in [("-INT", 130), ("-TERM", 143)] {
+            let (got, left) = interrupted(args, signal);
+            assert_eq!(got, Some(code), "{args:?} {signal}");
+            assert!(left.is_empty(), "{args:?} {signal} left {left:?}");
+        }
+    }
+}
