@@ -13,6 +13,28 @@ pub struct ServeArgs {
     /// reachable from other machines (a warning is printed).
     #[arg(long, value_name = "ADDR", default_value_t = IpAddr::V4(Ipv4Addr::LOCALHOST))]
     pub bind: IpAddr,
+    /// Also answer requests whose Host header names NAME (a DNS name or an
+    /// IP address, no port; repeatable). Without it the server answers only
+    /// to its own address (localhost, 127.0.0.1 and [::1] on a loopback
+    /// address), which stops other web sites from reaching it through the
+    /// browser by DNS rebinding.
+    #[arg(long = "allow-host", value_name = "NAME")]
+    pub allow_host: Vec<dpend_server::HostName>,
+    /// Also let pages from ORIGIN (scheme://host[:port], or null) open the
+    /// WebSocket (repeatable). Without it only the server's own page may.
+    #[arg(long = "allow-origin", value_name = "ORIGIN")]
+    pub allow_origin: Vec<dpend_server::Origin>,
+}
+
+impl ServeArgs {
+    /// The server's configuration from the flags (the limits are the defaults).
+    pub fn config(&self) -> dpend_server::ServerConfig {
+        dpend_server::ServerConfig {
+            allow_hosts: self.allow_host.clone(),
+            allow_origins: self.allow_origin.clone(),
+            ..dpend_server::ServerConfig::default()
+        }
+    }
 }
 
 /// Serve until Ctrl-C.
@@ -40,7 +62,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         );
         dpend_server::serve(
             listener,
-            dpend_server::AppState::default(),
+            dpend_server::AppState::with_config(args.config()),
             dpend_server::ctrl_c(),
         )
         .await?;
@@ -48,4 +70,56 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         anyhow::Ok(())
     })?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, Parser)]
+    struct Cli {
+        #[command(flatten)]
+        serve: ServeArgs,
+    }
+
+    fn parse(args: &[&str]) -> Result<ServeArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("serve").chain(args.iter().copied())).map(|c| c.serve)
+    }
+
+    #[test]
+    fn allow_flags_reach_the_config() {
+        let a = parse(&[
+            "--allow-host",
+            "Box.LAN",
+            "--allow-host",
+            "::1",
+            "--allow-origin",
+            "http://box.lan:8080/",
+        ])
+        .expect("valid");
+        let c = a.config();
+        let hosts: Vec<String> = c.allow_hosts.iter().map(ToString::to_string).collect();
+        assert_eq!(hosts, ["box.lan", "[::1]"]);
+        assert_eq!(c.allow_origins[0].to_string(), "http://box.lan:8080");
+        assert_eq!(c.limits, dpend_server::Limits::default());
+        assert!(parse(&[])
+            .expect("no flags")
+            .config()
+            .allow_hosts
+            .is_empty());
+    }
+
+    #[test]
+    fn bad_names_and_origins_name_the_flag() {
+        for (args, flag) in [
+            (["--allow-host", "box.lan:8080"], "--allow-host"),
+            (["--allow-host", "a/b"], "--allow-host"),
+            (["--allow-origin", "box.lan"], "--allow-origin"),
+            (["--allow-origin", "http://box.lan/path"], "--allow-origin"),
+        ] {
+            let e = parse(&args).expect_err("invalid").to_string();
+            assert!(e.contains(flag) && e.contains(args[1]), "{e}");
+        }
+    }
 }

@@ -84,7 +84,10 @@
     const ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws");
     S.ws = ws;
     ws.onopen = () => { status("connected"); start(); };
-    ws.onclose = () => { status("disconnected: reload the page to reconnect", true); };
+    ws.onclose = (ev) => {
+      const why = ev.reason ? ` (${ev.code}: ${ev.reason})` : "";
+      status(`disconnected${why}: reload the page to reconnect`, true);
+    };
     ws.onmessage = (ev) => {
       let m;
       try { m = JSON.parse(ev.data); } catch { return; }

@@ -4,7 +4,11 @@
 //! Messages are JSON text frames with a `type` tag. Unknown fields, unknown
 //! types, malformed JSON, non-finite or out-of-range numbers and too many
 //! pendulums are answered with an [`ServerMsg::Error`] naming the field; the
-//! connection stays open.
+//! connection stays open. A message over the size limit, or a text frame that
+//! is not UTF-8, closes the connection with a [`CloseCode`].
+//!
+//! [`decode`] is the whole check of one incoming message, with no state and
+//! no I/O: bytes in, a command or a [`Rejection`] out.
 
 use serde::{Deserialize, Serialize};
 
@@ -246,6 +250,137 @@ impl Refusal {
             message: self.message.clone(),
         }
     }
+}
+
+/// WebSocket close codes the server sends (RFC 6455, section 7.4.1; the table
+/// in `docs/protocol.md`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[repr(u16)]
+pub enum CloseCode {
+    /// 1001: the server is shutting down, or the client neither sent nor read
+    /// anything (pongs included) for the idle timeout.
+    GoingAway = 1001,
+    /// 1002: a frame that breaks RFC 6455 (not masked, reserved bits set, an
+    /// unknown opcode, a fragmented or oversized control frame, a continuation
+    /// without a start).
+    ProtocolError = 1002,
+    /// 1007: a text message that is not valid UTF-8.
+    InvalidData = 1007,
+    /// 1009: a message larger than the limit (16 KiB).
+    TooBig = 1009,
+}
+
+impl CloseCode {
+    /// Every code the server sends.
+    pub const ALL: [CloseCode; 4] = [
+        CloseCode::GoingAway,
+        CloseCode::ProtocolError,
+        CloseCode::InvalidData,
+        CloseCode::TooBig,
+    ];
+
+    /// The number on the wire.
+    pub const fn code(self) -> u16 {
+        self as u16
+    }
+}
+
+/// Most bytes of a close frame's reason (125 bytes of payload less the code).
+pub const MAX_CLOSE_REASON: usize = 123;
+
+/// A close frame to send: the code and a reason for people (at most
+/// [`MAX_CLOSE_REASON`] bytes, cut at a character boundary).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Close {
+    /// The code.
+    pub code: CloseCode,
+    /// Why.
+    pub reason: String,
+}
+
+impl Close {
+    /// A close frame; `reason` is cut to [`MAX_CLOSE_REASON`] bytes.
+    pub fn new(code: CloseCode, reason: impl Into<String>) -> Self {
+        let mut reason = reason.into();
+        if reason.len() > MAX_CLOSE_REASON {
+            let mut end = MAX_CLOSE_REASON;
+            while !reason.is_char_boundary(end) {
+                end -= 1;
+            }
+            reason.truncate(end);
+        }
+        Self { code, reason }
+    }
+
+    /// The close frame for a message of `size` bytes over the limit `max`.
+    pub fn too_big(size: usize, max: usize) -> Self {
+        Self::new(
+            CloseCode::TooBig,
+            format!("message too big: {size} bytes, at most {max}"),
+        )
+    }
+}
+
+/// Why an incoming message is not acted on.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rejection {
+    /// Answer with this error message; the connection stays open.
+    Answer(Refusal),
+    /// Close the connection with this frame.
+    Close(Close),
+}
+
+/// One incoming data message, as it came off the wire.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Incoming<'a> {
+    /// A text message (its bytes, not yet known to be UTF-8).
+    Text(&'a [u8]),
+    /// A binary message.
+    Binary(&'a [u8]),
+}
+
+/// Check one incoming message completely: size, encoding, JSON, and every
+/// value against its range (the checks that need no run: `no_run` and the
+/// rate limit are the session's).
+///
+/// Never panics. Every rejection is one of those `docs/protocol.md` lists:
+/// over `max_bytes` closes with [`CloseCode::TooBig`]; a text message that
+/// is not UTF-8 closes with [`CloseCode::InvalidData`]; a binary message, bad
+/// JSON or a bad value is answered ([`ErrorCode::Binary`],
+/// [`ErrorCode::Malformed`], [`ErrorCode::Invalid`], [`ErrorCode::TooMany`])
+/// and the connection stays open.
+///
+/// # Errors
+/// The [`Rejection`].
+pub fn decode(msg: Incoming<'_>, max_bytes: usize) -> Result<ClientMsg, Rejection> {
+    let bytes = match msg {
+        Incoming::Text(b) | Incoming::Binary(b) => b,
+    };
+    if bytes.len() > max_bytes {
+        return Err(Rejection::Close(Close::too_big(bytes.len(), max_bytes)));
+    }
+    let Incoming::Text(bytes) = msg else {
+        return Err(Rejection::Answer(Refusal::new(
+            ErrorCode::Binary,
+            "only text frames with JSON are understood",
+        )));
+    };
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        Rejection::Close(Close::new(
+            CloseCode::InvalidData,
+            format!("text message is not UTF-8: {e}"),
+        ))
+    })?;
+    let cmd = parse(text).map_err(Rejection::Answer)?;
+    match &cmd {
+        ClientMsg::Start(s) => s.validate(),
+        // Every range is independent of the others, so the changed values
+        // can be checked against the defaults.
+        ClientMsg::Set(p) => p.apply(Scenario::default()).validate(),
+        ClientMsg::Pause {} | ClientMsg::Resume {} | ClientMsg::Reset {} => Ok(()),
+    }
+    .map_err(Rejection::Answer)?;
+    Ok(cmd)
 }
 
 /// Parse one text message.
