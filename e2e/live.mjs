@@ -7,7 +7,8 @@
 // Checks: the page loads and streams; the canvas changes between two frames;
 // changing a parameter changes the motion; dragging a bob sets a new start;
 // "many pendulums" runs 200; a narrow screen has no sideways scrolling; the
-// page made no requests outside the server.
+// page made no requests outside the server; another site (a rebound DNS name)
+// gets 403 for the page and for the WebSocket.
 import { chromium } from "playwright-core";
 import assert from "node:assert/strict";
 import { mkdirSync } from "node:fs";
@@ -168,6 +169,34 @@ try {
     assert.deepEqual(outside, []);
     assert.ok(requests.length >= 4, `${requests.length} requests`);
     assert.deepEqual(pageErrors, []);
+  });
+  await step("other sites cannot drive the server (Host and Origin checks)", async () => {
+    // DNS rebinding: evil.example resolves to the server's address; the
+    // server refuses the name. A WebSocket from that page is refused too.
+    const base = new URL(BASE);
+    const rebound = await chromium.launch({
+      executablePath: process.env.CHROMIUM || "/usr/bin/chromium",
+      headless: true,
+      args: ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+        `--host-resolver-rules=MAP evil.example ${base.hostname}`],
+    });
+    try {
+      const p = await rebound.newPage();
+      const socketErrors = [];
+      p.on("websocket", (ws) => ws.on("socketerror", (e) => socketErrors.push(String(e))));
+      const r = await p.goto(`http://evil.example:${base.port}/`);
+      assert.equal(r.status(), 403);
+      assert.match(await p.textContent("body"), /--allow-host evil\.example/);
+      const got = await p.evaluate((url) => new Promise((done) => {
+        const ws = new WebSocket(url);
+        ws.onopen = () => done("open");
+        ws.onclose = (e) => done(`closed ${e.code}`);
+      }), `ws://${base.host}/ws`);
+      assert.equal(got, "closed 1006");
+      assert.ok(socketErrors.some((e) => e.includes("403")), socketErrors.join("; "));
+    } finally {
+      await rebound.close();
+    }
   });
 } finally {
   await browser.close();
