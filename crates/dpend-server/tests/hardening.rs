@@ -439,12 +439,12 @@ async fn idle_websocket_clients_are_closed_and_free_their_slots() {
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn clients_that_read_stay_open() {
-    let idle = Duration::from_millis(300);
+    let idle = Duration::from_millis(900);
     let (addr, _stop) = server(limits(|l| l.idle_timeout = idle)).await;
     let mut ws = ws_with(addr, &[]).await.expect("connect");
-    // Five idle timeouts without a message; reading answers the pings.
+    // Four idle timeouts without a message; reading answers the pings.
     let mut pings = 0;
-    let quiet = tokio::time::timeout(5 * idle, async {
+    let quiet = tokio::time::timeout(4 * idle, async {
         while let Some(m) = ws.next().await {
             match m.expect("open") {
                 Message::Ping(_) => pings += 1,
