@@ -365,46 +365,69 @@ fn the_extractor_finds_what_a_reader_sees() {
 #[test]
 fn every_documented_dpend_command_runs() {
     let docs = documented();
-    let (dir, path) = scratch();
-    let mut failures = Vec::new();
-    let mut ran = 0;
-    for doc in &docs {
-        let cmd = match kind_of(doc) {
-            Kind::Here(cmd) => cmd,
-            Kind::Skip(why) => {
-                eprintln!(
-                    "   not run  {}:{}  {} ({why})",
-                    doc.file, doc.line, doc.text
-                );
-                continue;
-            }
-            Kind::Slow(_) => continue,
-        };
-        ran += 1;
-        let t0 = Instant::now();
-        let result = if cmd.starts_with("dpend serve") {
-            serve_starts(&cmd, dir.path(), &path)
-        } else {
-            let want = expected_code(doc);
-            match run(&cmd, dir.path(), &path, Duration::from_secs(240)) {
-                (Some(c), _) if c == want => Ok(()),
-                (Some(c), err) => Err(format!("exit {c} (want {want}): {}", err.trim())),
-                (None, _) => Err("timed out after 240 s".to_string()),
-            }
-        };
-        eprintln!(
-            "{:>6.1} s  {}:{}  {cmd}",
-            t0.elapsed().as_secs_f64(),
-            doc.file,
-            doc.line
-        );
-        if let Err(e) = &result {
-            eprintln!("          FAILED: {e}");
-        }
-        if let Err(e) = result {
-            failures.push(format!("{}:{}: `{cmd}`: {e}", doc.file, doc.line));
+    // One file's commands run in order, in one scratch folder (a later line
+    // may read what an earlier one wrote); the files run two at a time.
+    let mut files: Vec<Vec<Documented>> = Vec::new();
+    for d in docs {
+        match files.last_mut() {
+            Some(f) if f[0].file == d.file => f.push(d),
+            _ => files.push(vec![d]),
         }
     }
+    let queue = std::sync::Mutex::new(files);
+    let ran = std::sync::atomic::AtomicUsize::new(0);
+    let failures = std::sync::Mutex::new(Vec::<String>::new());
+    std::thread::scope(|s| {
+        for _ in 0..2 {
+            s.spawn(|| loop {
+                let Some(file) = queue.lock().ok().and_then(|mut q| q.pop()) else {
+                    return;
+                };
+                let (dir, path) = scratch();
+                for doc in &file {
+                    let cmd = match kind_of(doc) {
+                        Kind::Here(cmd) => cmd,
+                        Kind::Skip(why) => {
+                            eprintln!(
+                                "   not run  {}:{}  {} ({why})",
+                                doc.file, doc.line, doc.text
+                            );
+                            continue;
+                        }
+                        Kind::Slow(_) => continue,
+                    };
+                    ran.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    let t0 = Instant::now();
+                    let result = if cmd.starts_with("dpend serve") {
+                        serve_starts(&cmd, dir.path(), &path)
+                    } else {
+                        let want = expected_code(doc);
+                        match run(&cmd, dir.path(), &path, Duration::from_secs(240)) {
+                            (Some(c), _) if c == want => Ok(()),
+                            (Some(c), err) => {
+                                Err(format!("exit {c} (want {want}): {}", err.trim()))
+                            }
+                            (None, _) => Err("timed out after 240 s".to_string()),
+                        }
+                    };
+                    eprintln!(
+                        "{:>6.1} s  {}:{}  {cmd}",
+                        t0.elapsed().as_secs_f64(),
+                        doc.file,
+                        doc.line
+                    );
+                    if let Err(e) = result {
+                        eprintln!("          FAILED: {e}");
+                        if let Ok(mut f) = failures.lock() {
+                            f.push(format!("{}:{}: `{cmd}`: {e}", doc.file, doc.line));
+                        }
+                    }
+                }
+            });
+        }
+    });
+    let ran = ran.into_inner();
+    let failures = failures.into_inner().unwrap_or_default();
     assert!(ran > 50, "only {ran} commands found");
     assert!(
         failures.is_empty(),
