@@ -16,6 +16,7 @@
 #![allow(missing_docs)]
 
 pub mod args;
+pub mod budget;
 pub mod classify;
 pub mod cli;
 pub mod error;

@@ -485,6 +485,24 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             .map_err(Into::into);
         }
     }
+    // The job's size before it starts: refuse what cannot finish, announce
+    // what is merely large.
+    let cells = rows.len() as f64 * x.n as f64;
+    let out_bytes = shape.iter().map(|&d| d as f64).product::<f64>() * 8.0 + 256.0;
+    crate::budget::fits_on_disk(&args.output, out_bytes, "output")?;
+    let (steps, rate) = match method {
+        Method::Rk4 { dt } => (t_end / dt, RK4_RATE),
+        Method::Gl4 { dt } => (t_end / dt, GL4_RATE),
+        Method::Dopri5 { rtol, atol } => (pilot_steps(&spec, rtol, atol, t_end)?, DOPRI5_RATE),
+    };
+    crate::budget::steps_in_range(steps, "estimated from the grid's corners, edges and centre")?;
+    let threads = rayon::current_num_threads() as f64;
+    crate::budget::announce(
+        &format!("a {} x {} map", x.n, rows.len()),
+        out_bytes,
+        Some(cells * steps / (rate * threads)),
+        args.quiet,
+    );
     if let Some(png) = &args.png {
         if width > 1 && !poincare {
             return usage("--png draws one value per cell: not for `dpend map final` or `work`")
@@ -727,4 +745,46 @@ fn picture(fig: &impl dpend_plot::Figure, path: &Path) -> anyhow::Result<Vec<u8>
         dpend_plot::ImageFormat::Svg => dpend_plot::render_svg(fig, size, &theme)?.into_bytes(),
     };
     Ok(bytes)
+}
+
+/// Pendulum-steps per second per thread, for the time estimate: a low
+/// guess from docs/ensembles.md (RK4 lanes 15-65 M/s, GL4 2-6 M/s, Dopri5
+/// lanes 5-18 M/s on the machines measured), so the estimate errs long.
+const RK4_RATE: f64 = 15e6;
+const GL4_RATE: f64 = 1.5e6;
+const DOPRI5_RATE: f64 = 5e6;
+
+/// Steps per member of an adaptive map, from a pilot: the members at the
+/// grid's corners, edge midpoints and centre integrated over the first
+/// second (bit for bit what the lanes do), scaled to `t_end`; the largest.
+fn pilot_steps(spec: &MapSpec, rtol: f64, atol: f64, t_end: f64) -> Result<f64, UsageError> {
+    use dpend::ode::{Dopri5, Dopri5Options, Stepper};
+    const PILOT_STEPS: u64 = 20_000;
+    let span = t_end.min(1.0);
+    let (nr, nc) = (spec.y.n, spec.x.n);
+    let mut worst: f64 = 0.0;
+    for r in [0, nr / 2, nr.saturating_sub(1)] {
+        for c in [0, nc / 2, nc.saturating_sub(1)] {
+            let Ok(m) = spec.member(r, c) else { continue };
+            if !m.y0.iter().all(|v| v.is_finite()) {
+                continue;
+            }
+            let Ok(opts) = Dopri5Options::with_tol(rtol, atol) else {
+                return Ok(f64::NAN);
+            };
+            let Ok(mut s) = Dopri5::new(m.pendulum, 0.0, m.y0, span, opts) else {
+                continue;
+            };
+            let mut n = 0u64;
+            while s.t() < span && n < PILOT_STEPS {
+                if s.step().is_err() {
+                    break;
+                }
+                n += 1;
+            }
+            let covered = s.t().max(1e-300);
+            worst = worst.max(n as f64 * t_end / covered);
+        }
+    }
+    Ok(worst)
 }

@@ -165,6 +165,24 @@ pub fn simulate(args: &SimulateArgs) -> anyhow::Result<()> {
             note!("warning: {w}");
         }
     }
+    // About 20 characters a value, 12 (or 21, 33 with friction, sensors) a row.
+    let rows = cfg.t_end / cfg.dt + 1.0;
+    let width = match &cfg.forces {
+        None => COLUMNS.len(),
+        Some(f) => {
+            COLUMNS.len() + JOINT_COLUMNS.len() + if f.sensors { SENSOR_COLUMNS.len() } else { 0 }
+        }
+    };
+    let bytes = rows * width as f64 * 20.0;
+    if let Some(path) = &args.output {
+        crate::budget::fits_on_disk(path, bytes, "output")?;
+    }
+    crate::budget::announce(
+        &format!("{} rows", Num(rows.round())),
+        bytes,
+        None,
+        args.quiet,
+    );
     let done = with_exporter(args.format, args.output.as_deref(), |exp| {
         let mut columns: Vec<&str> = COLUMNS.to_vec();
         if let Some(f) = &cfg.forces {

@@ -348,3 +348,71 @@ fn sigint_and_sigterm_remove_the_temporary_files() {
         }
     }
 }
+
+#[test]
+fn absurd_work_is_refused_and_large_work_announced() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let d = dir.path();
+    // An output larger than the disk (~240 GB of CSV): refused before
+    // anything is written.
+    dpend()
+        .current_dir(d)
+        .args([
+            "simulate",
+            "--preset",
+            "problem-s",
+            "--t-end",
+            "9.9e6",
+            "--dt",
+            "0.01",
+        ])
+        .args(["-o", "big.csv"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("`output` = big.csv"))
+        .stderr(predicate::str::contains("free"));
+    // Members with absurd velocities need ~10^10 adaptive steps: refused.
+    dpend()
+        .current_dir(d)
+        .args([
+            "map",
+            "flip",
+            "--x",
+            "omega1=-1e8:1e8:8",
+            "--y",
+            "theta2=-3:3:8",
+        ])
+        .args(["--theta1", "1", "--method", "dopri5", "-o", "v.npy"])
+        .timeout(std::time::Duration::from_secs(60))
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("steps each"));
+    // A large map is announced with its size and time, then runs (stopped
+    // here by SIGTERM, which leaves nothing).
+    let mut child = std::process::Command::new(bin())
+        .current_dir(d)
+        .args([
+            "map",
+            "flip",
+            "--x",
+            "theta1=-3:3:4096",
+            "--y",
+            "theta2=-3:3:4096",
+        ])
+        .args(["--t-end", "100", "-o", "m.npy"])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn");
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    let _ = std::process::Command::new("kill")
+        .args(["-TERM", &child.id().to_string()])
+        .status();
+    let out = child.wait_with_output().expect("wait");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("note: a 4096 x 4096 map: about"), "{err}");
+    assert!(err.contains("of computing (estimated)"), "{err}");
+    assert_eq!(out.status.code(), Some(143));
+    let left: Vec<_> = std::fs::read_dir(d).expect("dir").collect();
+    assert!(left.is_empty(), "{left:?}");
+}
