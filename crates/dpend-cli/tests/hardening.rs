@@ -389,7 +389,7 @@ fn absurd_work_is_refused_and_large_work_announced() {
         .stderr(predicate::str::contains("steps each"));
     // A large map is announced with its size and time, then runs (stopped
     // here by SIGTERM, which leaves nothing).
-    let mut child = std::process::Command::new(bin())
+    let child = std::process::Command::new(bin())
         .current_dir(d)
         .args([
             "map",
