@@ -197,6 +197,10 @@ fn shrink(cmd: &str) -> String {
     // A map's default end time (10 s, or 1000 for `map poincare`) is capped
     // too, and an animation is 2 s at 10 frames per second unless it says.
     let mut s = out.join(" ");
+    // A fixed-energy Poincaré map runs to t = 10000 by default.
+    if s.contains(" --energy ") && !s.contains("--t-end") && !s.contains("dpend map") {
+        s = s.replacen(" poincare ", " poincare --t-end 200 ", 1);
+    }
     if s.contains("dpend animate") {
         for (flag, v) in [("--duration", "2"), ("--fps", "10")] {
             if !s.contains(flag) {
@@ -352,6 +356,10 @@ fn the_extractor_finds_what_a_reader_sees() {
     assert_eq!(
         shrink("dpend map flip --x theta1=-180:180:1024 --y theta2=-3:3:12 --t-end 10000"),
         "dpend map flip --x theta1=-180:180:16 --y theta2=-3:3:12 --t-end 20"
+    );
+    assert_eq!(
+        shrink("dpend poincare --energy 0 -o map.csv"),
+        "dpend poincare --t-end 200 --energy 0 -o map.csv"
     );
     assert_eq!(
         without_comment("dpend x --a '#b' # c"),
