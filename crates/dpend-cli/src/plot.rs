@@ -248,6 +248,10 @@ fn deg_scale(degrees: bool) -> f64 {
     }
 }
 
+/// The most points a picture takes (samples of a curve, crossings of a
+/// section): more cannot be told apart, and memory stays bounded.
+const PLOT_MAX_POINTS: usize = 2_000_000;
+
 /// `dpend plot KIND`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output).map_err(plot_err)?;
@@ -424,7 +428,15 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 let seeds = seed_grid(ra, na, rw, nw).map_err(usage_or)?;
                 let run = SectionRun {
                     t_end: l.t_end(false, MAP_T_END)?,
-                    max_crossings: Some(args.max_crossings.unwrap_or(MAP_MAX_CROSSINGS)),
+                    max_crossings: {
+                        let k = args.max_crossings.unwrap_or(MAP_MAX_CROSSINGS);
+                        crate::error::check_memory(
+                            seeds.len() as f64 * k as f64,
+                            64.0,
+                            "the seeds (--seed-angle × --seed-omega) × --max-crossings",
+                        )?;
+                        Some(k)
+                    },
                     solver,
                 };
                 let map = fixed_energy_map(&p, &sec, e, &seeds, &run).map_err(usage_or)?;
@@ -449,7 +461,16 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
             } else {
                 let run = SectionRun {
                     t_end: l.t_end(false, 1000.0)?,
-                    max_crossings: args.max_crossings,
+                    // A picture shows at most 2e6 points: the orbit stops there.
+                    max_crossings: match args.max_crossings {
+                        Some(k) if k > PLOT_MAX_POINTS => {
+                            return Err(usage(format!(
+                                "invalid value for `max_crossings`: {k} (a picture shows at most {PLOT_MAX_POINTS} points)"
+                            )))
+                        }
+                        Some(k) => Some(k),
+                        None => Some(PLOT_MAX_POINTS),
+                    },
                     solver,
                 };
                 let c = section_orbit(&p, y0, &sec, &run).map_err(usage_or)?;

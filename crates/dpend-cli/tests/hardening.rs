@@ -234,6 +234,33 @@ fn requests_beyond_the_memory_cap_are_refused_up_front() {
             t0.elapsed()
         );
     }
+    dpend()
+        .args([
+            "plot",
+            "poincare",
+            "--preset",
+            "problem-s",
+            "--energy",
+            "-10",
+        ])
+        .args(["--max-crossings", "100000000", "-o", "p.png"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--max-crossings"))
+        .stderr(predicate::str::contains("GiB"));
+    dpend()
+        .args([
+            "plot",
+            "poincare",
+            "--preset",
+            "problem-s",
+            "--max-crossings",
+            "3000000",
+        ])
+        .args(["-o", "p.png"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("at most 2000000 points"));
     // A picture takes at most 2e6 samples.
     dpend()
         .args([
