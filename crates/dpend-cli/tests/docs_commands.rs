@@ -19,9 +19,11 @@
 //!
 //! The commands that build release binaries or run the peers' benchmarks
 //! (`cargo run --release --example`, `cargo bench`, `scripts/bench-*.sh`)
-//! take minutes: they run in `documented_builds_and_benchmarks_run`, which
-//! is `#[ignore]`d with that reason in a plain `cargo test` and run by
-//! `.ci/run` with `--ignored`.
+//! take many minutes and install the peers (Boost, SciPy): they run in
+//! `documented_builds_and_benchmarks_run`, which is `#[ignore]`d with that
+//! reason in a plain `cargo test`; run it with `cargo test -p dpend-cli
+//! --test docs_commands -- --ignored` (`.ci/run` does not, to keep CI free
+//! of the peers' installs).
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -446,7 +448,7 @@ fn every_documented_dpend_command_runs() {
 }
 
 #[test]
-#[ignore = "builds release binaries and runs the peers' benchmarks (minutes): .ci/run runs it with --ignored"]
+#[ignore = "builds release binaries and installs and runs the peers' benchmarks (many minutes): cargo test -p dpend-cli --test docs_commands -- --ignored"]
 fn documented_builds_and_benchmarks_run() {
     let docs = documented();
     let (dir, path) = scratch();
