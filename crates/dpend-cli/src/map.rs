@@ -683,21 +683,29 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             MapKind::Ftle => "finite-time Lyapunov exponent (1/s)",
             _ => "relative energy error",
         };
+        // Axis labels as the plots write them: θ1 (rad), g (m/s²).
+        let label = |a: &Axis| {
+            let name = match a.param {
+                Param::Theta1 => "θ1",
+                Param::Theta2 => "θ2",
+                Param::Omega1 => "ω1",
+                Param::Omega2 => "ω2",
+                p => p.name(),
+            };
+            format!("{name} ({})", axis_unit(a).replace("^2", "²"))
+        };
         let fig = dpend_plot::Heatmap {
             cols: x.n,
             rows: rows.len(),
             values,
-            x: (
-                format!("{} ({})", x.param.name(), axis_unit(&x)),
-                x.from,
-                x.to,
-            ),
-            y: (
-                format!("{} ({})", y.param.name(), axis_unit(&y)),
-                ry(rows.start),
-                ry(rows.end - 1),
-            ),
+            x: (label(&x), x.from, x.to),
+            y: (label(&y), ry(rows.start), ry(rows.end - 1)),
             quantity: unit.to_string(),
+            // Energy errors span many decades: Auto draws them on a log scale.
+            scale: dpend_plot::ColorScale::Auto,
+            // A flip map holds t_end where no arm flipped.
+            top_label: (args.kind == MapKind::Flip)
+                .then(|| format!("no flip within T = {t_end} s")),
             title: format!(
                 "dpend map {}: {} × {}, t_end = {t_end} s",
                 args.kind.name(),

@@ -1,5 +1,6 @@
-//! Animations of the moving pendulum: frames drawn with plotters, encoded
-//! as GIF here, or piped to `ffmpeg` as MP4 or WebM.
+//! Animations of the moving pendulum: frames drawn with plotters (as SVG,
+//! rasterised by resvg like every PNG), encoded as GIF here, or piped to
+//! `ffmpeg` as MP4 or WebM.
 //!
 //! The workflow: [`sample_motion`] integrates each pendulum once and samples
 //! its dense output at exact times `k · dt` ([`AnimationOptions::sample_dt`],
@@ -9,7 +10,7 @@
 //! [`open_sink`].
 
 use crate::error::{DrawResult, PlotError};
-use crate::render::write_atomic;
+use crate::render::{render_svg_with, write_atomic, Rasterizer};
 use crate::theme::{ensure_fonts, Theme, FONT};
 use dpend::analysis::Integrator;
 use dpend::models::Pendulum;
@@ -220,16 +221,30 @@ pub fn draw_frame<DB: DrawingBackend>(
     }
     area.fill(&theme.background).draw_err()?;
     let (w, h) = area.dim_in_pixel();
+    // The text bands: two header lines (time, energy) and the caption. The
+    // pendulum's reach fits between them, so an upright bob never covers
+    // the text.
+    let fs = (h.min(w) / 28).max(11);
+    let header = (8 + 2 * (fs + 2) + 4).min(h / 3);
+    let footer = if scene.caption.is_empty() {
+        0
+    } else {
+        (fs + 12).min(h / 4)
+    };
+    let stage = area.margin(header, footer, 0, 0);
+    let (sw, sh) = stage.dim_in_pixel();
+    let (sw, sh) = (sw.max(1), sh.max(1));
     let reach = scene.l[0] + scene.l[1];
-    let half = 1.15 * reach;
-    let (ax, ay) = (w as f64 / w.min(h) as f64, h as f64 / w.min(h) as f64);
-    let mut chart = ChartBuilder::on(area)
+    let half = 1.1 * reach;
+    let side = sw.min(sh) as f64;
+    let (ax, ay) = (sw as f64 / side, sh as f64 / side);
+    let mut chart = ChartBuilder::on(&stage)
         .build_cartesian_2d(-half * ax..half * ax, -half * ay..half * ay)
         .draw_err()?;
-    let px_per_m = w.min(h) as f64 / (2.0 * half);
+    let px_per_m = side / (2.0 * half);
     let n = scene.motions.len();
     let single = n == 1;
-    let rod_w = ((w.min(h) as f64 / 160.0).round() as u32).max(2);
+    let rod_w = ((side / 160.0).round() as u32).max(2);
 
     // Trails: fading from old (transparent) to new, in bands of one alpha.
     let back = (opts.trail / opts.sample_dt()).round() as usize;
@@ -332,20 +347,23 @@ pub fn draw_frame<DB: DrawingBackend>(
         .draw_err()?;
 
     // Overlay: time and energy of the first pendulum.
-    let fs = (h.min(w) / 28).max(11);
     let style = (FONT, fs).into_font().color(&theme.foreground);
     let t_now = first.t[i];
     let e0 = first.energy[0];
     let e = first.energy[i];
     let scale = e0.abs().max(1e-300);
     area.draw(&Text::new(
-        format!("t = {t_now:.2} s"),
+        format!("t = {} s", crate::ticks::fixed(t_now, 2)),
         (8, 6),
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
     .draw_err()?;
     area.draw(&Text::new(
-        format!("E = {e:.4} J   ΔE/|E₀| = {:.1e}", (e - e0) / scale),
+        format!(
+            "E = {} J   ΔE/|E₀| = {}",
+            crate::ticks::fixed(e, 4),
+            crate::ticks::sci((e - e0) / scale, 2)
+        ),
         (8, 8 + fs as i32 + 2),
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
@@ -487,17 +505,15 @@ pub fn render(
     let (w, h) = opts.size;
     let frames = opts.frames();
     let mut buf = vec![0u8; 3 * w as usize * h as usize];
+    let mut raster = Rasterizer::new((w, h), theme)?;
     let mut timing = RenderTiming {
         frames,
         ..RenderTiming::default()
     };
     for k in 0..frames {
         let t0 = Instant::now();
-        {
-            let area = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            draw_frame(&area, theme, scene, opts, k)?;
-            area.present().draw_err()?;
-        }
+        let (svg, ()) = render_svg_with((w, h), |area| draw_frame(area, theme, scene, opts, k))?;
+        raster.rasterize_into(&svg, &mut buf)?;
         let t1 = Instant::now();
         sink.push(&buf)?;
         timing.draw += t1 - t0;

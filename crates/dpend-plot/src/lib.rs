@@ -33,11 +33,12 @@ mod error;
 mod figures;
 mod render;
 mod theme;
+mod ticks;
 
 pub mod animate;
 
 pub use error::PlotError;
-pub use figures::heatmap::Heatmap;
+pub use figures::heatmap::{ColorScale, Heatmap, AUTO_LOG_DECADES};
 pub use figures::linerr::{LinErrPlot, LinErrSeries};
 pub use figures::lyapunov::LyapunovPlot;
 pub use figures::phase::PhaseMatrix;
@@ -47,8 +48,8 @@ pub use figures::stiction::StictionPlot;
 pub use figures::timeseries::TimeSeries;
 pub use figures::trace::{Mapping, Trace};
 pub use render::{
-    check_size, render_png, render_rgb, render_rgb_with, render_svg, save, Figure, ImageFormat,
-    MAX_SIDE, MIN_SIDE,
+    check_size, render_png, render_rgb, render_rgb_with, render_svg, render_svg_with, save, Figure,
+    ImageFormat, Rasterizer, MAX_SIDE, MIN_SIDE,
 };
 pub use theme::Theme;
 

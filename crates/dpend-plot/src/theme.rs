@@ -1,7 +1,7 @@
 //! One look for every picture.
 
 use plotters::style::{FontStyle, RGBColor};
-use std::sync::Once;
+use std::sync::{Arc, Once, OnceLock};
 
 /// DejaVu Sans (fonts/DejaVuSans.ttf, Bitstream Vera licence, see
 /// fonts/LICENSE-DejaVu): compiled in, so no system fonts are needed.
@@ -11,7 +11,28 @@ static DEJAVU_SANS: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 /// first use.
 pub const FONT: &str = "sans-serif";
 
+/// The family name inside the shipped font file.
+pub(crate) const FONT_NAME: &str = "DejaVu Sans";
+
 static FONTS: Once = Once::new();
+
+static FONT_DB: OnceLock<Arc<resvg::usvg::fontdb::Database>> = OnceLock::new();
+
+/// The fonts the rasteriser knows: the shipped one alone, also standing for
+/// the generic families (`sans-serif`, which the SVG names), never a system
+/// font.
+pub(crate) fn font_db() -> Arc<resvg::usvg::fontdb::Database> {
+    FONT_DB
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_font_data(DEJAVU_SANS.to_vec());
+            db.set_sans_serif_family(FONT_NAME);
+            db.set_serif_family(FONT_NAME);
+            db.set_monospace_family(FONT_NAME);
+            Arc::new(db)
+        })
+        .clone()
+}
 
 /// Register the shipped font with plotters (once per process).
 pub(crate) fn ensure_fonts() {

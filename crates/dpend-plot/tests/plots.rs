@@ -1,11 +1,15 @@
 //! Every figure and the animation: valid files of the requested size, not
-//! blank; the trace stays inside the reachable circle; bad input is refused.
+//! blank; the trace stays inside the reachable circle; PNGs are
+//! anti-aliased with shaped text; the heatmap's log scale; bad input is
+//! refused.
 #![allow(clippy::unwrap_used)]
 
 use dpend::analysis::Integrator;
 use dpend::models::{preset, Pendulum};
 use dpend::ode::{Output, Record};
 use dpend_plot::animate::{self, AnimationOptions, Scene, VideoFormat};
+use dpend_plot::plotters::coord::Shift;
+use dpend_plot::plotters::prelude::*;
 use dpend_plot::*;
 use std::collections::HashSet;
 
@@ -343,4 +347,200 @@ fn ffmpeg_missing_is_named() {
         Ok(_) => panic!("ffmpeg found"),
     };
     assert!(e.to_string().contains("ffmpeg"), "{e}");
+}
+
+/// A figure of one thing: a straight line, or a text.
+enum Probe {
+    Line((i32, i32), (i32, i32)),
+    Text(&'static str, u32),
+}
+
+impl Figure for Probe {
+    fn draw<DB: DrawingBackend>(
+        &self,
+        area: &DrawingArea<DB, Shift>,
+        theme: &Theme,
+    ) -> Result<(), PlotError> {
+        let e = |e: DrawingAreaErrorKind<DB::ErrorType>| PlotError::Draw(e.to_string());
+        area.fill(&theme.background).map_err(e)?;
+        match self {
+            Probe::Line(a, b) => area
+                .draw(&PathElement::new(vec![*a, *b], BLACK.stroke_width(1)))
+                .map_err(e),
+            Probe::Text(s, size) => area
+                .draw(&Text::new(*s, (10, 10), ("sans-serif", *size).into_font()))
+                .map_err(e),
+        }
+    }
+}
+
+/// Grey levels (the red channel) of a rendered probe, `w` × `h`.
+fn grey(fig: &Probe, (w, h): (u32, u32)) -> Vec<Vec<u8>> {
+    let (pw, ph, px, ch) = decode(&render_png(fig, (w, h), &Theme::default()).unwrap());
+    assert_eq!((pw, ph), (w, h));
+    (0..h as usize)
+        .map(|y| {
+            (0..w as usize)
+                .map(|x| px[(y * w as usize + x) * ch])
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn png_edges_are_anti_aliased() {
+    // A 1 px black line of slope 113/180 on white: a rasteriser without
+    // anti-aliasing gives only black and white pixels; an anti-aliased one
+    // shades the pixels the line crosses in part, in (nearly) every column,
+    // and the shades of a column add up to the line's width over cos(slope).
+    let img = grey(&Probe::Line((10, 12), (190, 125)), (200, 140));
+    let mut shaded_columns = 0;
+    for x in 20..180 {
+        let col: Vec<u8> = img.iter().map(|r| r[x]).collect();
+        let mid = col.iter().filter(|&&v| (8..=247).contains(&v)).count();
+        let ink = col.iter().filter(|&&v| v < 250).count();
+        assert!((1..=4).contains(&ink), "column {x}: {ink} inked pixels");
+        let cover: f64 = col.iter().map(|&v| (255 - v) as f64 / 255.0).sum();
+        let expect = (1.0 + (113.0f64 / 180.0).powi(2)).sqrt();
+        assert!(
+            (cover - expect).abs() < 0.25,
+            "column {x}: coverage {cover}, expected {expect}"
+        );
+        if mid > 0 {
+            shaded_columns += 1;
+        }
+    }
+    assert!(
+        shaded_columns >= 150,
+        "{shaded_columns} of 160 columns have intermediate greys"
+    );
+}
+
+/// The runs of columns that hold ink (value < 160) in a rendered text:
+/// `(first column, last column, top row, bottom row)` of each.
+fn glyph_runs(img: &[Vec<u8>]) -> Vec<(usize, usize, usize, usize)> {
+    let w = img[0].len();
+    let inked = |x: usize| img.iter().any(|r| r[x] < 160);
+    let mut runs = vec![];
+    let mut x = 0;
+    while x < w {
+        if inked(x) {
+            let a = x;
+            while x < w && inked(x) {
+                x += 1;
+            }
+            let rows: Vec<usize> = (0..img.len())
+                .filter(|&y| (a..x).any(|c| img[y][c] < 160))
+                .collect();
+            runs.push((a, x - 1, rows[0], rows[rows.len() - 1]));
+        }
+        x += 1;
+    }
+    runs
+}
+
+#[test]
+fn text_is_shaped_decimal_point_on_the_baseline_and_spaces_kept() {
+    // "0.5": the point sits on the baseline with the digits' feet.
+    let runs = glyph_runs(&grey(&Probe::Text("0.5", 60), (200, 90)));
+    assert_eq!(runs.len(), 3, "{runs:?}");
+    let (digit, dot) = (runs[0], runs[1]);
+    assert!(
+        dot.3.abs_diff(digit.3) <= 2,
+        "point bottom {} vs digit bottom {}",
+        dot.3,
+        digit.3
+    );
+    assert!(
+        dot.2 > digit.2 + (digit.3 - digit.2) / 2,
+        "the point is low: {dot:?} {digit:?}"
+    );
+    // A space is a space: "H H" has a much wider gap than "HH".
+    let gap = |s: &'static str| {
+        let r = glyph_runs(&grey(&Probe::Text(s, 40), (200, 70)));
+        assert_eq!(r.len(), 2, "{s}: {r:?}");
+        r[1].0 - r[0].1
+    };
+    let (tight, spaced) = (gap("HH"), gap("H H"));
+    assert!(
+        spaced >= tight + 8,
+        "gap of HH {tight} px, of H H {spaced} px"
+    );
+}
+
+fn decades_map(scale: ColorScale) -> Heatmap {
+    // An energy-error-like field: 10⁻¹⁶ … 10⁻⁴ from left to right.
+    let (cols, rows) = (120, 40);
+    Heatmap {
+        values: (0..rows * cols)
+            .map(|i| 10f64.powf(-16.0 + 12.0 * (i % cols) as f64 / (cols - 1) as f64))
+            .collect(),
+        cols,
+        rows,
+        x: ("x".into(), 0.0, 1.0),
+        y: ("y".into(), 0.0, 1.0),
+        quantity: "relative energy error".into(),
+        scale,
+        top_label: None,
+        title: "decades".into(),
+    }
+}
+
+/// Shares of the coloured pixels across the middle of the picture (the map
+/// and the colour bar's middle) that are dark (the bottom of viridis) and
+/// bright (its top).
+fn dark_and_bright(fig: &Heatmap) -> (f64, f64) {
+    let size = (760, 400);
+    let rgb = render_rgb(fig, size, &Theme::default()).unwrap();
+    let (mut dark, mut bright, mut n) = (0, 0, 0);
+    for y in (150..260).step_by(10) {
+        for x in 0..size.0 as usize {
+            let p = &rgb[3 * (y * size.0 as usize + x)..][..3];
+            let (mx, mn) = (*p.iter().max().unwrap(), *p.iter().min().unwrap());
+            if mx - mn < 40 {
+                continue; // white, black or grey: not the map
+            }
+            n += 1;
+            if p[1] < 60 && p[2] > 60 {
+                dark += 1;
+            }
+            if p[1] > 170 {
+                bright += 1;
+            }
+        }
+    }
+    assert!(n > 4000, "{n} coloured pixels");
+    (dark as f64 / n as f64, bright as f64 / n as f64)
+}
+
+#[test]
+fn heatmap_over_many_decades_is_logarithmic() {
+    let auto = decades_map(ColorScale::Auto);
+    assert!(auto.is_log());
+    let (dark, bright) = dark_and_bright(&auto);
+    assert!(
+        dark < 0.35 && bright > 0.2,
+        "log scale: {dark} dark, {bright} bright"
+    );
+    let (dark, bright) = dark_and_bright(&decades_map(ColorScale::Linear));
+    assert!(
+        dark > 0.8 && bright < 0.1,
+        "linear scale: {dark} dark, {bright} bright"
+    );
+    // Colour-bar ticks as powers of ten, never 1e-10.
+    let svg = render_svg(&auto, (760, 400), &Theme::default()).unwrap();
+    assert!(
+        svg.contains("10⁻¹⁰") && svg.contains("10⁻⁴"),
+        "colour-bar ticks 10ᵏ"
+    );
+    assert!(!svg.contains("e-1"), "no 1e-10 labels");
+}
+
+#[test]
+fn heatmap_names_its_top_colour() {
+    let mut fig = decades_map(ColorScale::Linear);
+    fig.top_label = Some("no flip within T = 10 s".into());
+    let svg = render_svg(&fig, fig.default_size(), &Theme::default()).unwrap();
+    assert!(svg.contains("no flip within T = 10 s"));
+    check_png(&fig, fig.default_size());
 }

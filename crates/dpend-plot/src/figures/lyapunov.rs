@@ -1,9 +1,11 @@
 //! Separation of two close trajectories and the running Lyapunov estimate (Figure 4).
 
-use super::{bounds, legend, mesh, num, swatch, titled};
+use super::legend::{self, Entry, Key, Occupancy};
+use super::{bounds, lin, mesh, titled, X_TICKS, Y_TICKS};
 use crate::error::{DrawResult, PlotError};
 use crate::render::Figure;
 use crate::theme::Theme;
+use crate::ticks::{log_label, num, short};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
@@ -61,50 +63,65 @@ impl Figure for LyapunovPlot {
             .y_label_area_size(80)
             .build_cartesian_2d(t0..t1, (lo..hi).log_scale())
             .draw_err()?;
-        mesh!(chart, theme, "time (s)", "separation |δ(t)|")
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .draw()
-            .draw_err()?;
+        let fx = lin(t0..t1, X_TICKS);
+        mesh!(
+            chart,
+            theme,
+            "time (s)",
+            "separation |δ(t)|",
+            &fx,
+            &log_label
+        )
+        .draw()
+        .draw_err()?;
+        let shade = theme.color(4).mix(0.18);
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(from, lo), (to, hi)],
-                theme.color(4).mix(0.12).filled(),
+                shade.filled(),
             )))
-            .draw_err()?
-            .label("fit region")
-            .legend(|(x, y)| {
-                Rectangle::new(
-                    [(x, y - 5), (x + 18, y + 5)],
-                    RGBColor(230, 159, 0).mix(0.3).filled(),
-                )
-            });
-        let c = theme.color(0);
+            .draw_err()?;
+        let (c0, c1) = (theme.color(0), theme.color(1));
         chart
             .draw_series(LineSeries::new(
                 self.t.iter().copied().zip(d.iter().copied()),
-                c.stroke_width(lw),
+                c0.stroke_width(lw),
             ))
-            .draw_err()?
-            .label("distance of the two trajectories")
-            .legend(swatch(c, 3));
-        let c = theme.color(1);
+            .draw_err()?;
+        let fit: Vec<(f64, f64)> = (0..=50)
+            .map(|k| {
+                let t = from + (to - from) * k as f64 / 50.0;
+                (t, (icept + slope * t).exp())
+            })
+            .collect();
         chart
             .draw_series(LineSeries::new(
-                (0..=50).map(|k| {
-                    let t = from + (to - from) * k as f64 / 50.0;
-                    (t, (icept + slope * t).exp())
-                }),
-                c.stroke_width(lw + 1),
+                fit.iter().copied(),
+                c1.stroke_width(lw + 1),
             ))
-            .draw_err()?
-            .label(format!(
-                "fit over [{}, {}] s: slope {} 1/s",
-                num(from, 3),
-                num(to, 3),
-                num(slope, 3)
-            ))
-            .legend(swatch(c, 3));
-        legend!(chart, theme, SeriesLabelPosition::LowerRight)?;
+            .draw_err()?;
+        let mut occ = Occupancy::of(&chart);
+        occ.add_series(&chart, self.t.iter().copied().zip(d.iter().copied()));
+        occ.add_series(&chart, fit.iter().copied());
+        legend::inside(
+            &top,
+            theme,
+            &[
+                Entry::new("fit region", Key::Patch(shade)),
+                Entry::new("distance of the two trajectories", Key::Line(c0, 3)),
+                Entry::new(
+                    format!(
+                        "fit over [{}, {}] s: slope {} 1/s",
+                        short(from, 3),
+                        short(to, 3),
+                        num(slope, 3)
+                    ),
+                    Key::Line(c1, 3),
+                ),
+            ],
+            &occ,
+        )?;
+        drop(chart);
 
         // Running estimate.
         let (lam, err) = self.exponent;
@@ -126,36 +143,48 @@ impl Figure for LyapunovPlot {
             .y_label_area_size(80)
             .build_cartesian_2d(h0..h1, ylo..yhi)
             .draw_err()?;
-        mesh!(chart, theme, "time (s)", "λ1 estimate (1/s)")
+        let (fx, fy) = (lin(h0..h1, X_TICKS), lin(ylo..yhi, Y_TICKS));
+        mesh!(chart, theme, "time (s)", "λ1 estimate (1/s)", &fx, &fy)
             .draw()
             .draw_err()?;
+        let band = theme.color(1).mix(0.15);
         chart
             .draw_series(std::iter::once(Rectangle::new(
                 [(h0, lam - err), (h1, lam + err)],
-                theme.color(1).mix(0.15).filled(),
+                band.filled(),
             )))
             .draw_err()?;
-        let c = theme.color(1);
+        let (c1, c2) = (theme.color(1), theme.color(2));
         chart
             .draw_series(DashedLineSeries::new(
                 [(h0, lam), (h1, lam)],
                 8,
                 6,
-                c.stroke_width(2),
+                c1.stroke_width(2),
             ))
-            .draw_err()?
-            .label(format!("final λ1 = {} ± {} 1/s", num(lam, 4), num(err, 2)))
-            .legend(swatch(c, 2));
-        let c = theme.color(2);
+            .draw_err()?;
         chart
             .draw_series(LineSeries::new(
                 self.history.iter().copied(),
-                c.stroke_width(lw),
+                c2.stroke_width(lw),
             ))
-            .draw_err()?
-            .label("running Benettin average")
-            .legend(swatch(c, 3));
-        legend!(chart, theme, SeriesLabelPosition::LowerRight)?;
+            .draw_err()?;
+        let mut occ = Occupancy::of(&chart);
+        occ.add_series(&chart, self.history.iter().copied());
+        occ.add_series(&chart, [(h0, lam), (h1, lam)]);
+        legend::inside(
+            &bottom,
+            theme,
+            &[
+                Entry::new(
+                    format!("final λ1 = {} ± {} 1/s", num(lam, 4), num(err, 2)),
+                    Key::Dashed(c1, 2),
+                ),
+                Entry::new("± its standard error", Key::Patch(band)),
+                Entry::new("running Benettin average", Key::Line(c2, 3)),
+            ],
+            &occ,
+        )?;
         Ok(())
     }
 

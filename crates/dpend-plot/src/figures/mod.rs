@@ -1,6 +1,8 @@
 //! The figures, and what they share.
 
+pub(crate) mod colorbar;
 pub mod heatmap;
+pub(crate) mod legend;
 pub mod linerr;
 pub mod lyapunov;
 pub mod phase;
@@ -77,65 +79,37 @@ pub(crate) fn bounds(values: impl IntoIterator<Item = f64>, pad: f64) -> Option<
     Some((lo - d, hi + d))
 }
 
-/// Style the mesh of a chart: light grid, theme fonts, axis descriptions.
+/// Most tick labels on an x axis.
+pub(crate) const X_TICKS: usize = 7;
+/// Most tick labels on a y axis.
+pub(crate) const Y_TICKS: usize = 6;
+
+/// The tick labels of a linear axis over `range` with at most `n` ticks
+/// (see [`crate::ticks::Linear`]).
+pub(crate) fn lin(range: std::ops::Range<f64>, n: usize) -> impl Fn(&f64) -> String {
+    let l = crate::ticks::Linear::new(range, n);
+    move |v: &f64| l.label(v)
+}
+
+/// Style the mesh of a chart: light grid, theme fonts, axis descriptions,
+/// [`X_TICKS`] and [`Y_TICKS`] labels written by the formatters `$fx`,
+/// `$fy` (`&dyn Fn(&f64) -> String`: [`lin`] for a linear axis,
+/// [`crate::ticks::log_label`] for a logarithmic one).
 macro_rules! mesh {
-    ($chart:expr, $theme:expr, $x:expr, $y:expr) => {{
-        let th: &$crate::theme::Theme = $theme;
+    ($chart:expr, $theme:expr, $x:expr, $y:expr, $fx:expr, $fy:expr) => {
         $chart
             .configure_mesh()
-            .bold_line_style(th.grid)
+            .bold_line_style($theme.grid)
             .light_line_style(plotters::style::colors::TRANSPARENT)
-            .axis_style(th.foreground)
-            .label_style($crate::figures::text(th, th.tick_size))
-            .axis_desc_style($crate::figures::text(th, th.label_size))
+            .axis_style($theme.foreground)
+            .label_style($crate::figures::text($theme, $theme.tick_size))
+            .axis_desc_style($crate::figures::text($theme, $theme.label_size))
             .x_desc($x)
             .y_desc($y)
-            .x_labels(7)
-            .y_labels(6)
-    }};
+            .x_labels($crate::figures::X_TICKS)
+            .y_labels($crate::figures::Y_TICKS)
+            .x_label_formatter($fx)
+            .y_label_formatter($fy)
+    };
 }
 pub(crate) use mesh;
-
-/// Draw the legend of a chart's labelled series in the upper right.
-macro_rules! legend {
-    ($chart:expr, $theme:expr) => {
-        legend!(
-            $chart,
-            $theme,
-            plotters::chart::SeriesLabelPosition::UpperRight
-        )
-    };
-    ($chart:expr, $theme:expr, $pos:expr) => {{
-        let th: &$crate::theme::Theme = $theme;
-        $chart
-            .configure_series_labels()
-            .position($pos)
-            .background_style(th.background.mix(0.85))
-            .border_style(th.grid)
-            .label_font($crate::figures::text(th, th.tick_size))
-            .draw()
-            .draw_err()
-    }};
-}
-pub(crate) use legend;
-
-/// A short legend swatch: a line in `color`.
-pub(crate) fn swatch(
-    color: RGBColor,
-    width: u32,
-) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
-    move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(width))
-}
-
-/// Format a number for a label: plain, with at most `sig` significant digits.
-pub(crate) fn num(v: f64, sig: usize) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let mag = v.abs().log10().floor() as i32;
-    if !(-3..5).contains(&mag) {
-        return format!("{v:.*e}", sig.saturating_sub(1));
-    }
-    let dec = (sig as i32 - 1 - mag).max(0) as usize;
-    format!("{v:.dec$}")
-}

@@ -1,6 +1,6 @@
 //! Poincaré sections: one orbit, or a fixed-energy map coloured by orbit.
 
-use super::{bounds, mesh, titled};
+use super::{bounds, lin, mesh, titled, X_TICKS, Y_TICKS};
 use crate::error::{DrawResult, PlotError};
 use crate::render::Figure;
 use crate::theme::Theme;
@@ -43,9 +43,17 @@ impl Figure for PoincarePlot {
             .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .draw_err()?;
-        mesh!(chart, theme, self.x_label.as_str(), self.y_label.as_str())
-            .draw()
-            .draw_err()?;
+        let (fx, fy) = (lin(x0..x1, X_TICKS), lin(y0..y1, Y_TICKS));
+        mesh!(
+            chart,
+            theme,
+            self.x_label.as_str(),
+            self.y_label.as_str(),
+            &fx,
+            &fy
+        )
+        .draw()
+        .draw_err()?;
         let mut ids: Vec<usize> = self.points.iter().map(|p| p.0).collect();
         ids.sort_unstable();
         ids.dedup();

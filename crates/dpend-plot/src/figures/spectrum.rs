@@ -1,11 +1,14 @@
 //! The power spectrum of an angle.
 
-use super::{legend, mesh, num, swatch, text, titled};
+use super::legend::{self, Entry, Key, Occupancy};
+use super::{lin, mesh, text, titled, X_TICKS};
 use crate::error::{DrawResult, PlotError};
 use crate::render::Figure;
 use crate::theme::Theme;
+use crate::ticks::{log_label, num};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use plotters::style::text_anchor::{HPos, Pos, VPos};
 
 /// Power against frequency on a logarithmic axis, with the strongest peaks
 /// marked and the small-angle normal-mode frequencies as reference lines.
@@ -64,7 +67,7 @@ impl Figure for SpectrumPlot {
         if !(pmax > 0.0 && pmax.is_finite()) {
             return Err(PlotError::NoData("the spectrum has no power".into()));
         }
-        let top = 10f64.powf(pmax.log10().ceil() + 0.3);
+        let top = 10f64.powf((pmax.log10() + 0.5).ceil());
         let bottom = top * 1e-12;
         let rest = titled(area, theme, &self.title)?;
         let mut chart = ChartBuilder::on(&rest)
@@ -75,48 +78,111 @@ impl Figure for SpectrumPlot {
             .build_cartesian_2d(0.0..f_max, (bottom..top).log_scale())
             .draw_err()?;
         let ydesc = format!("power of {} (rad² per bin)", self.signal);
-        mesh!(chart, theme, "frequency (Hz)", ydesc.as_str())
-            .y_label_formatter(&|v| format!("{v:.0e}"))
-            .draw()
-            .draw_err()?;
-        for (k, f) in self.modes.iter().enumerate() {
-            let c = theme.reference;
-            let s = chart
+        let fx = lin(0.0..f_max, X_TICKS);
+        mesh!(
+            chart,
+            theme,
+            "frequency (Hz)",
+            ydesc.as_str(),
+            &fx,
+            &log_label
+        )
+        .draw()
+        .draw_err()?;
+        let mut occ = Occupancy::of(&chart);
+        let mut entries = Vec::new();
+        let modes: Vec<f64> = self
+            .modes
+            .iter()
+            .copied()
+            .filter(|f| f.is_finite() && *f <= f_max)
+            .collect();
+        for f in &modes {
+            chart
                 .draw_series(DashedLineSeries::new(
                     [(*f, bottom), (*f, top)],
                     6,
                     5,
-                    c.stroke_width(1),
+                    theme.reference.stroke_width(1),
                 ))
                 .draw_err()?;
-            if k == 0 {
-                s.label("small-angle normal modes").legend(swatch(c, 1));
-            }
+        }
+        if !modes.is_empty() {
+            entries.push(Entry::new(
+                "small-angle normal modes",
+                Key::Dashed(theme.reference, 1),
+            ));
         }
         let c = theme.color(0);
+        let line: Vec<(f64, f64)> = shown.iter().map(|&(f, p)| (f, p.max(bottom))).collect();
         chart
             .draw_series(LineSeries::new(
-                shown.iter().map(|&(f, p)| (f, p.max(bottom))),
+                line.iter().copied(),
                 c.stroke_width(theme.line_width.max(1)),
             ))
-            .draw_err()?
-            .label(format!("power spectrum of {} (Hann window)", self.signal))
-            .legend(swatch(c, 3));
+            .draw_err()?;
+        occ.add_series(&chart, line.iter().copied());
+        entries.push(Entry::new(
+            format!("power spectrum of {} (Hann window)", self.signal),
+            Key::Line(c, 3),
+        ));
+
+        // The peaks: a dot and its frequency, placed inside the plot where
+        // it covers the least (above the dot, else beside it).
         let c = theme.color(1);
-        let lbl = text(theme, theme.tick_size);
-        for (f, p) in self.peaks.iter().filter(|p| p.0 <= f_max) {
+        let style = text(theme, theme.tick_size);
+        let fs = theme.tick_size as i32;
+        let (px, py) = occ.area();
+        let peaks: Vec<(f64, f64)> = self
+            .peaks
+            .iter()
+            .copied()
+            .filter(|p| p.0 <= f_max && p.1 > 0.0 && p.1.is_finite())
+            .collect();
+        for (f, p) in &peaks {
             chart
                 .draw_series(std::iter::once(Circle::new((*f, *p), 4, c.filled())))
                 .draw_err()?;
-            chart
-                .draw_series(std::iter::once(Text::new(
-                    format!("{} Hz", num(*f, 3)),
-                    (*f, *p * 1.8),
-                    lbl.clone(),
-                )))
-                .draw_err()?;
+            let (x, y) = chart.backend_coord(&(*f, *p));
+            occ.add_box((x - 5, y - 5), (x + 5, y + 5));
         }
-        legend!(chart, theme)?;
+        let (bx, by) = rest.get_base_pixel();
+        for (f, p) in &peaks {
+            let label = format!("{} Hz", num(*f, 3));
+            let (tw, _) = rest.estimate_text_size(&label, &style).draw_err()?;
+            let tw = tw as i32;
+            let (x, y) = chart.backend_coord(&(*f, *p));
+            // Top-left corners of the candidate boxes: above, right, left, below.
+            let candidates = [
+                (x - tw / 2, y - 8 - fs),
+                (x + 8, y - fs / 2),
+                (x - 8 - tw, y - fs / 2),
+                (x - tw / 2, y + 8),
+            ];
+            let fits = |&(lx, ly): &(i32, i32)| {
+                lx >= px.start + 2
+                    && lx + tw <= px.end - 2
+                    && ly >= py.start + 2
+                    && ly + fs <= py.end - 2
+            };
+            let best = candidates
+                .iter()
+                .filter(|c| fits(c))
+                .min_by_key(|&&(lx, ly)| occ.count((lx, ly), (lx + tw, ly + fs)))
+                .copied()
+                .unwrap_or((
+                    (x - tw / 2).clamp(px.start + 2, (px.end - 2 - tw).max(px.start + 2)),
+                    (y - 8 - fs).clamp(py.start + 2, (py.end - 2 - fs).max(py.start + 2)),
+                ));
+            occ.add_box(best, (best.0 + tw, best.1 + fs));
+            rest.draw(&Text::new(
+                label,
+                (best.0 - bx, best.1 + fs / 2 - by),
+                style.clone().pos(Pos::new(HPos::Left, VPos::Center)),
+            ))
+            .draw_err()?;
+        }
+        legend::inside(&rest, theme, &entries, &occ)?;
         Ok(())
     }
 

@@ -1,7 +1,8 @@
 //! The joints' relative angular velocities with the stuck intervals shaded
 //! (the paper's Figures 6 and 7).
 
-use super::{bounds, legend, mesh, swatch, titled};
+use super::legend::{self, Entry, Key};
+use super::{bounds, lin, mesh, titled, X_TICKS, Y_TICKS};
 use crate::error::{DrawResult, PlotError};
 use crate::render::Figure;
 use crate::theme::Theme;
@@ -83,42 +84,60 @@ impl Figure for StictionPlot {
             "elbow (link 2 against link 1): ω2 − ω1",
         ];
         let fractions = self.stuck_fraction();
+        let fx = lin(t0..t1, X_TICKS);
         for (j, panel) in panels.iter().enumerate() {
             let (lo, hi) = bounds(self.velocity[j].iter().copied(), 0.08)
                 .ok_or_else(|| PlotError::NoData("no finite velocities".into()))?;
+            let shade = theme.color(2).mix(0.22);
+            let c = theme.color(j);
+            let entries = [
+                Entry::new(names[j], Key::Line(c, 3)),
+                Entry::new(
+                    format!("stuck ({:.0} % of the time)", 100.0 * fractions[j]),
+                    Key::Patch(shade),
+                ),
+            ];
+            let (w, _) = panel.dim_in_pixel();
+            let strip = legend::strip_height(panel, theme, &entries, w.saturating_sub(110) as i32)?;
             let mut chart = ChartBuilder::on(panel)
                 .margin(10)
+                .margin_top(8 + strip)
                 .margin_right(24)
                 .x_label_area_size(44)
                 .y_label_area_size(70)
                 .build_cartesian_2d(t0..t1, lo..hi)
                 .draw_err()?;
-            mesh!(chart, theme, "time (s)", "relative velocity (rad/s)")
-                .draw()
-                .draw_err()?;
-            let shade = theme.color(2).mix(0.22);
+            let fy = lin(lo..hi, Y_TICKS);
+            mesh!(
+                chart,
+                theme,
+                "time (s)",
+                "relative velocity (rad/s)",
+                &fx,
+                &fy
+            )
+            .draw()
+            .draw_err()?;
             let spans = intervals(&self.t, &self.stuck[j]);
-            let s = chart
+            chart
                 .draw_series(
                     spans
                         .iter()
                         .map(|&(a, b)| Rectangle::new([(a, lo), (b, hi)], shade.filled())),
                 )
                 .draw_err()?;
-            s.label(format!("stuck ({:.0} % of the time)", 100.0 * fractions[j]))
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 18, y + 5)], shade.filled())
-                });
-            let c = theme.color(j);
             chart
                 .draw_series(LineSeries::new(
                     self.t.iter().copied().zip(self.velocity[j].iter().copied()),
                     c.stroke_width(theme.line_width.max(1)),
                 ))
-                .draw_err()?
-                .label(names[j])
-                .legend(swatch(c, 3));
-            legend!(chart, theme)?;
+                .draw_err()?;
+            legend::above(
+                panel,
+                theme,
+                &entries,
+                chart.plotting_area().get_pixel_range(),
+            )?;
         }
         Ok(())
     }

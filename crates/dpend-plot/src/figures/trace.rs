@@ -1,6 +1,8 @@
 //! The path of the bobs (the paper's Figures 1 and 2).
 
-use super::{legend, mesh, swatch, titled};
+use super::colorbar::ColorBar;
+use super::legend::{self, Entry, Key, Occupancy};
+use super::{lin, mesh, titled, X_TICKS, Y_TICKS};
 use crate::error::{DrawResult, PlotError};
 use crate::render::Figure;
 use crate::theme::Theme;
@@ -60,7 +62,6 @@ impl Mapping {
     }
 }
 
-const COLORBAR: u32 = 95;
 const X_LABELS: u32 = 50;
 const Y_LABELS: u32 = 65;
 
@@ -85,7 +86,17 @@ impl Trace {
         }
         let rest = titled(area, theme, &self.title)?;
         let (w, _) = rest.dim_in_pixel();
-        let (plot, bar) = rest.split_horizontally(w.saturating_sub(COLORBAR));
+        let t0 = self.t[0];
+        let span = (self.t[self.t.len() - 1] - t0).max(f64::MIN_POSITIVE);
+        let colorbar = ColorBar {
+            lo: t0,
+            hi: t0 + span,
+            log: false,
+            label: "time (s)",
+            top_label: None,
+        };
+        let bar_w = colorbar.width(&rest, theme)?;
+        let (plot, bar) = rest.split_horizontally(w.saturating_sub(bar_w));
         let build = |xr: Range<f64>, yr: Range<f64>| {
             ChartBuilder::on(&plot)
                 .margin(10)
@@ -104,7 +115,10 @@ impl Trace {
         let per_px = (2.0 * half / pw).max(2.0 * half / ph);
         let (hx, hy) = (0.5 * per_px * pw, 0.5 * per_px * ph);
         let mut chart = build(-hx..hx, -hy..hy).draw_err()?;
-        mesh!(chart, theme, "x (m)", "y (m)").draw().draw_err()?;
+        let (fx, fy) = (lin(-hx..hx, X_TICKS), lin(-hy..hy, Y_TICKS));
+        mesh!(chart, theme, "x (m)", "y (m)", &fx, &fy)
+            .draw()
+            .draw_err()?;
 
         // The reachable circle and the pivot.
         let circle: Vec<(f64, f64)> = (0..=360)
@@ -115,38 +129,26 @@ impl Trace {
             .collect();
         chart
             .draw_series(DashedLineSeries::new(
-                circle,
+                circle.iter().copied(),
                 6,
                 5,
                 theme.reference.stroke_width(1),
             ))
             .draw_err()?;
 
-        let t0 = self.t[0];
-        let span = (self.t[self.t.len() - 1] - t0).max(f64::MIN_POSITIVE);
         let several = self.elbow.is_some();
+        let mut occ = Occupancy::of(&chart);
         if let Some(elbow) = &self.elbow {
             let series = self.colored(elbow, t0, span, theme, 0.45, 1);
             for (pts, c) in series {
+                occ.add_series(&chart, pts.iter().copied());
                 chart.draw_series(LineSeries::new(pts, c)).draw_err()?;
             }
-            let c = theme.sequential(0.5).mix(0.45).stroke_width(2);
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .draw_err()?
-                .label("inner bob (elbow)")
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c));
         }
         let series = self.colored(&self.tip, t0, span, theme, 1.0, theme.line_width.max(1));
         for (pts, c) in series {
+            occ.add_series(&chart, pts.iter().copied());
             chart.draw_series(LineSeries::new(pts, c)).draw_err()?;
-        }
-        if several {
-            chart
-                .draw_series(std::iter::empty::<PathElement<(f64, f64)>>())
-                .draw_err()?
-                .label("outer bob (tip)")
-                .legend(swatch(theme.sequential(0.5), 3));
         }
         chart
             .draw_series(std::iter::once(Circle::new(
@@ -156,7 +158,21 @@ impl Trace {
             )))
             .draw_err()?;
         if several {
-            legend!(chart, theme)?;
+            occ.add_series(&chart, circle.iter().copied());
+            let mid = theme.sequential(0.5);
+            legend::inside(
+                &plot,
+                theme,
+                &[
+                    Entry::new("inner bob (elbow)", Key::Line(mid, 1)),
+                    Entry::new("outer bob (tip)", Key::Line(mid, 3)),
+                    Entry::new(
+                        "reachable circle r = l1 + l2",
+                        Key::Dashed(theme.reference, 1),
+                    ),
+                ],
+                &occ,
+            )?;
         }
         let (px, py) = chart.plotting_area().get_pixel_range();
         let mapping = Mapping {
@@ -168,35 +184,8 @@ impl Trace {
         drop(chart);
 
         // The colour bar: time.
-        let t1 = t0 + span;
-        let mut cb = ChartBuilder::on(&bar)
-            .margin_top(10)
-            .margin_bottom(10)
-            .margin_right(5)
-            .x_label_area_size(X_LABELS)
-            .set_label_area_size(LabelAreaPosition::Right, 60)
-            .build_cartesian_2d(0.0..1.0, t0..t1)
-            .draw_err()?;
-        cb.configure_mesh()
-            .disable_mesh()
-            .disable_x_axis()
-            .axis_style(theme.foreground)
-            .label_style(super::text(theme, theme.tick_size))
-            .axis_desc_style(super::text(theme, theme.label_size))
-            .y_desc("time (s)")
-            .y_labels(6)
-            .draw()
-            .draw_err()?;
-        let n = 128;
-        cb.draw_series((0..n).map(|k| {
-            let a = t0 + span * k as f64 / n as f64;
-            let b = t0 + span * (k + 1) as f64 / n as f64;
-            Rectangle::new(
-                [(0.25, a), (0.75, b)],
-                theme.sequential((k as f64 + 0.5) / n as f64).filled(),
-            )
-        }))
-        .draw_err()?;
+        let (bx, _) = bar.get_base_pixel();
+        colorbar.draw(&bar, theme, bx, mapping.py.clone())?;
         Ok(mapping)
     }
 
