@@ -383,3 +383,49 @@ fn mp4_and_webm_with_ffmpeg() {
         assert_eq!(text, format!("{codec},320,240,20"), "{ext}");
     }
 }
+
+/// `dpend map … --png`: an energy-error map (errors over many decades) gets
+/// a logarithmic colour bar with ticks 10ᵏ; a flip map names its top colour
+/// (the cells that never flipped hold T) and keeps a linear bar.
+#[test]
+fn map_pictures_log_scale_and_flip_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = |kind: &str, extra: &[&str]| {
+        let npy = dir.path().join(format!("{kind}.npy"));
+        let pic = dir.path().join(format!("{kind}.svg"));
+        dpend()
+            .args([
+                "map",
+                kind,
+                "--x",
+                "theta1=-3:3:12",
+                "--y",
+                "theta2=-3:3:10",
+            ])
+            .args(extra)
+            .args(["--quiet", "--output"])
+            .arg(&npy)
+            .arg("--png")
+            .arg(&pic)
+            .assert()
+            .success();
+        std::fs::read_to_string(&pic).unwrap()
+    };
+    let e = svg("energy-error", &["--t-end", "20"]);
+    assert!(e.contains("relative energy error"));
+    let powers = e.matches("10⁻").count();
+    assert!(powers >= 3, "{powers} colour-bar ticks 10⁻ᵏ");
+    let e_notation = e
+        .as_bytes()
+        .windows(3)
+        .any(|w| w[0].is_ascii_digit() && w[1] == b'e' && w[2] == b'-');
+    assert!(!e_notation, "no 1e-10 style labels");
+    assert!(!e.contains("no flip"));
+    let f = svg("flip", &["--t-end", "5"]);
+    assert!(
+        f.contains("no flip within T = 5 s"),
+        "the top colour is named"
+    );
+    assert!(f.contains("θ1 (rad)") && f.contains("θ2 (rad)"));
+    assert!(!f.contains("10⁻"), "a flip map stays linear");
+}

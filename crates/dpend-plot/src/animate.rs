@@ -360,7 +360,8 @@ pub fn draw_frame<DB: DrawingBackend>(
     .draw_err()?;
     area.draw(&Text::new(
         format!(
-            "E = {} J   ΔE/|E₀| = {}",
+            // An em space: SVG text collapses runs of plain spaces.
+            "E = {} J\u{2003}ΔE/|E₀| = {}",
             crate::ticks::fixed(e, 4),
             crate::ticks::sci((e - e0) / scale, 2)
         ),
@@ -370,7 +371,7 @@ pub fn draw_frame<DB: DrawingBackend>(
     .draw_err()?;
     if !scene.caption.is_empty() {
         area.draw(&Text::new(
-            scene.caption.clone(),
+            crate::ticks::typeset(&scene.caption),
             (8, h as i32 - 8),
             style.pos(Pos::new(HPos::Left, VPos::Bottom)),
         ))

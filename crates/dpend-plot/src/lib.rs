@@ -22,12 +22,19 @@
 //!   as GIF here or piped to `ffmpeg` for MP4/WebM.
 //!
 //! Each figure implements [`Figure`]: it draws onto a plotters
-//! `DrawingArea` generic over the backend, so the same code makes PNG, SVG
-//! and animation frames. Colours, fonts and sizes come from one [`Theme`].
-//! [`save`] picks PNG or SVG by the file's extension.
+//! `DrawingArea`. Colours, fonts and sizes come from one [`Theme`]. [`save`]
+//! picks PNG or SVG by the file's extension.
 //!
-//! Text uses DejaVu Sans, shipped in `fonts/` (its licence beside it) and
-//! compiled in, so rendering needs no system fonts.
+//! There is one drawing path: plotters' SVG backend. An SVG file is that
+//! document; a PNG, and every animation frame, is the same document
+//! rasterised by `resvg` ([`Rasterizer`]: anti-aliased shapes, text shaped
+//! by `rustybuzz`), so PNG and SVG look the same. Text uses DejaVu Sans,
+//! shipped in `fonts/` (its licence beside it) and compiled in; the
+//! rasteriser loads no system font.
+//!
+//! Labels read as in a report: a minus sign (−), never −0.0, one number of
+//! decimals per axis, powers of ten as 10⁻³. Legends sit off the data.
+//! [`Heatmap`] colours on a linear or logarithmic scale ([`ColorScale`]).
 
 mod error;
 mod figures;

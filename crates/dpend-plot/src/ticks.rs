@@ -151,6 +151,87 @@ pub(crate) fn short(v: f64, sig: usize) -> String {
     }
 }
 
+/// Text with the hyphens that stand for a minus (a hyphen before a digit,
+/// not after a letter or digit: `E = -10 J`, `(-3, 2)`) written as minus
+/// signs; hyphens in words and flags (`--preset paper-rods`, `x-2`) stay.
+pub(crate) fn typeset_minus(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 8);
+    let mut prev: Option<char> = None;
+    let mut chars = s.chars().peekable();
+    while let Some(c) = chars.next() {
+        let before_digit = chars
+            .peek()
+            .is_some_and(|n| n.is_ascii_digit() || *n == '.');
+        let after_word = prev.is_some_and(|p| p.is_alphanumeric() || p == '-' || p == '_');
+        if c == '-' && before_digit && !after_word {
+            out.push(MINUS);
+        } else {
+            out.push(c);
+        }
+        prev = Some(c);
+    }
+    out
+}
+
+/// Text as a report prints it: [`typeset_minus`], and numbers in
+/// e-notation written with powers of ten (`1e-6` → `10⁻⁶`, `2.5e3` →
+/// `2.5×10³`; a number is digits with an optional fraction, not part of a
+/// word).
+pub(crate) fn typeset(s: &str) -> String {
+    let c: Vec<char> = s.chars().collect();
+    let mut out = String::with_capacity(s.len() + 8);
+    let mut i = 0;
+    let word = |ch: char| ch.is_alphanumeric() || ch == '_' || ch == '.';
+    while i < c.len() {
+        let starts = c[i].is_ascii_digit() && (i == 0 || !word(c[i - 1]));
+        if starts {
+            // Mantissa.
+            let mut j = i;
+            while j < c.len() && c[j].is_ascii_digit() {
+                j += 1;
+            }
+            if j + 1 < c.len() && c[j] == '.' && c[j + 1].is_ascii_digit() {
+                j += 1;
+                while j < c.len() && c[j].is_ascii_digit() {
+                    j += 1;
+                }
+            }
+            // Exponent.
+            if j < c.len() && (c[j] == 'e' || c[j] == 'E') {
+                let mut k = j + 1;
+                let neg = k < c.len() && c[k] == '-';
+                if k < c.len() && (c[k] == '-' || c[k] == '+') {
+                    k += 1;
+                }
+                let e0 = k;
+                while k < c.len() && c[k].is_ascii_digit() {
+                    k += 1;
+                }
+                if k > e0 && (k == c.len() || !word(c[k])) {
+                    let m: String = c[i..j].iter().collect();
+                    let e: String = c[e0..k].iter().collect();
+                    if let Ok(e) = e.parse::<i32>() {
+                        let e = if neg { -e } else { e };
+                        if m.parse::<f64>() == Ok(1.0) {
+                            out.push_str(&ten_to(e));
+                        } else {
+                            out.push_str(&format!("{m}×{}", ten_to(e)));
+                        }
+                        i = k;
+                        continue;
+                    }
+                }
+            }
+            out.extend(&c[i..j]);
+            i = j;
+            continue;
+        }
+        out.push(c[i]);
+        i += 1;
+    }
+    typeset_minus(&out)
+}
+
 /// The fewest decimals that write `step` exactly (to 10⁻⁶ of itself), at
 /// most 12.
 fn decimals_of(step: f64) -> usize {
@@ -264,6 +345,30 @@ mod tests {
         assert_eq!(short(0.5, 3), "0.5");
         assert_eq!(short(9.2, 3), "9.2");
         assert_eq!(short(120.0, 3), "120");
+    }
+
+    #[test]
+    fn hyphens_before_numbers_become_minus_signs() {
+        assert_eq!(
+            typeset_minus("Poincaré map at E = -10 J (--preset problem-s)"),
+            "Poincaré map at E = −10 J (--preset problem-s)"
+        );
+        assert_eq!(typeset_minus("(-3, -0.5) x-2 a--1"), "(−3, −0.5) x-2 a--1");
+        assert_eq!(typeset_minus("-1"), "−1");
+    }
+
+    #[test]
+    fn e_notation_in_text_becomes_powers_of_ten() {
+        assert_eq!(
+            typeset("20 pendulums, θ1 1e-6 rad apart"),
+            "20 pendulums, θ1 10⁻⁶ rad apart"
+        );
+        assert_eq!(typeset("d0 = 2.5e-3, n = 1E6"), "d0 = 2.5×10⁻³, n = 10⁶");
+        assert_eq!(typeset("E = -1.5e2 J"), "E = −1.5×10² J");
+        // Not numbers: words, hex-like names, a bare e.
+        for s in ["rk45e1", "paper-ode45", "1e", "x1e-3", "12 eggs", "3e-x"] {
+            assert_eq!(typeset(s), s);
+        }
     }
 
     #[test]

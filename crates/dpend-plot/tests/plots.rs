@@ -533,7 +533,11 @@ fn heatmap_over_many_decades_is_logarithmic() {
         svg.contains("10⁻¹⁰") && svg.contains("10⁻⁴"),
         "colour-bar ticks 10ᵏ"
     );
-    assert!(!svg.contains("e-1"), "no 1e-10 labels");
+    let e_notation = svg
+        .as_bytes()
+        .windows(3)
+        .any(|w| w[0].is_ascii_digit() && w[1] == b'e' && w[2] == b'-');
+    assert!(!e_notation, "no 1e-10 labels");
 }
 
 #[test]

@@ -112,17 +112,20 @@ impl ColorBar<'_> {
         }
     }
 
-    /// Draw the bar at the left of the column that starts at absolute pixel
-    /// column `x`, spanning the absolute pixel rows `y` (the plot's height).
+    /// Draw the bar at the left of the column of absolute pixel columns
+    /// `x`, spanning the absolute pixel rows `y` (the plot's height), onto
+    /// `canvas`, an area that holds the column and the plot (plotters clips
+    /// shapes to the area they are drawn on; the top label may reach left
+    /// of the column).
     pub(crate) fn draw<DB: DrawingBackend>(
         &self,
         canvas: &DrawingArea<DB, Shift>,
         theme: &Theme,
-        x: i32,
+        x: Range<i32>,
         y: Range<i32>,
     ) -> Result<(), PlotError> {
         let (bx, by) = canvas.get_base_pixel();
-        let x0 = x + LEFT - bx;
+        let x0 = x.start + LEFT - bx;
         let x1 = x0 + BAR;
         let (top, bottom) = (y.start - by, y.end - by);
         let h = (bottom - top).max(1);
@@ -180,9 +183,8 @@ impl ColorBar<'_> {
             // above the bar, ending at the column's right edge (the text
             // may reach left over the empty margin above the plot).
             let fs = theme.tick_size as i32;
-            let (cw, _) = canvas.dim_in_pixel();
             let tw = canvas.estimate_text_size(name, &style).draw_err()?.0 as i32;
-            let right = cw as i32 - 6;
+            let right = x.end - bx - 6;
             let tx = (right - tw).min(x1 + GAP);
             let (sx1, sy) = (tx - GAP, top - 8 - fs / 2);
             let sx0 = sx1 - BAR;

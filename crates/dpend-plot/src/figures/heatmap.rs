@@ -229,8 +229,8 @@ impl Figure for Heatmap {
             .draw_err()?;
         let (_, py) = chart.plotting_area().get_pixel_range();
         drop(chart);
-        let (bx, _) = column.get_base_pixel();
-        bar.draw(&column, theme, bx, py)
+        let (cx, _) = column.get_pixel_range();
+        bar.draw(&rest, theme, cx, py)
     }
 
     fn default_size(&self) -> (u32, u32) {

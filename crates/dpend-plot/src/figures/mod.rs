@@ -34,6 +34,7 @@ pub(crate) fn titled<DB: DrawingBackend>(
     if title.is_empty() {
         return Ok(area.clone());
     }
+    let title = &crate::ticks::typeset(title);
     let band = theme.title_size * 2;
     let (top, rest) = area.split_vertically(band);
     let (w, h) = top.dim_in_pixel();

@@ -120,13 +120,15 @@ impl Figure for PhaseMatrix {
                 }
                 let most = counts.iter().copied().max().unwrap_or(1).max(1) as f64;
                 let hy = |c: usize| yr.0 + 0.75 * (yr.1 - yr.0) * c as f64 / most;
+                // Opaque (the series colour at 3/4 over the background), so
+                // that neighbouring bars show no seam.
+                let (c, b) = (theme.color(1), theme.background);
+                let mix = |f: u8, g: u8| (0.75 * f as f64 + 0.25 * g as f64).round() as u8;
+                let bar = RGBColor(mix(c.0, b.0), mix(c.1, b.1), mix(c.2, b.2));
                 chart
                     .draw_series(counts.iter().enumerate().map(|(k, &c)| {
                         let a = xr.0 + k as f64 * bw;
-                        Rectangle::new(
-                            [(a, yr.0), (a + bw, hy(c))],
-                            theme.color(1).mix(0.75).filled(),
-                        )
+                        Rectangle::new([(a, yr.0), (a + bw, hy(c))], bar.filled())
                     }))
                     .draw_err()?;
                 let (px, py) = chart.plotting_area().get_pixel_range();

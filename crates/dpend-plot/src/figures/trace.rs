@@ -184,8 +184,8 @@ impl Trace {
         drop(chart);
 
         // The colour bar: time.
-        let (bx, _) = bar.get_base_pixel();
-        colorbar.draw(&bar, theme, bx, mapping.py.clone())?;
+        let (bx, _) = bar.get_pixel_range();
+        colorbar.draw(&rest, theme, bx, mapping.py.clone())?;
         Ok(mapping)
     }
 
