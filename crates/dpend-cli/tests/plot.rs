@@ -140,10 +140,20 @@ fn animate_writes_a_gif_and_an_ensemble() {
         d.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = d.read_info(std::fs::File::open(&out).unwrap()).unwrap();
         assert_eq!((dec.width(), dec.height()), (120, 100));
+        // Frames after the first hold what changed, over the picture so far.
+        let mut canvas = vec![0u8; 4 * 120 * 100];
         let mut n = 0;
         while let Some(f) = dec.read_next_frame().unwrap() {
-            let ink = f
-                .buffer
+            for y in 0..f.height as usize {
+                for x in 0..f.width as usize {
+                    let p = &f.buffer[4 * (y * f.width as usize + x)..][..4];
+                    if p[3] > 0 {
+                        let i = 4 * ((f.top as usize + y) * 120 + f.left as usize + x);
+                        canvas[i..i + 4].copy_from_slice(p);
+                    }
+                }
+            }
+            let ink = canvas
                 .chunks_exact(4)
                 .filter(|p| p[..3] != [255, 255, 255])
                 .count();

@@ -531,7 +531,10 @@ pub fn render(
 /// trained on the first frame plus blends of the scene's colours with the
 /// background, then a 15-bit lookup table per pixel. One palette keeps
 /// colours steady from frame to frame and the per-frame cost at a table
-/// look-up per pixel.
+/// look-up per pixel. After the first frame, each frame is stored as the
+/// rectangle that changed, its unchanged pixels transparent (index
+/// [`TRANSPARENT`]) over the previous frame, which it keeps: anti-aliased
+/// frames have many shades, and most of them stay from frame to frame.
 struct GifSink {
     path: PathBuf,
     size: (u32, u32),
@@ -543,8 +546,15 @@ struct GifSink {
     lut: Vec<u8>,
     filled: Vec<bool>,
     indices: Vec<u8>,
+    /// The picture shown so far (palette indices).
+    shown: Vec<u8>,
+    /// The changed rectangle of a frame.
+    delta: Vec<u8>,
     frame: usize,
 }
+
+/// The palette index left free for "unchanged" pixels.
+const TRANSPARENT: u8 = 255;
 
 impl GifSink {
     fn new(path: &Path, size: (u32, u32), fps: f64, colors: &[RGBColor]) -> Self {
@@ -559,6 +569,8 @@ impl GifSink {
             lut: vec![0; 1 << 15],
             filled: vec![false; 1 << 15],
             indices: vec![0; size.0 as usize * size.1 as usize],
+            shown: Vec::new(),
+            delta: Vec::new(),
             frame: 0,
         }
     }
@@ -590,7 +602,8 @@ impl GifSink {
                 }
             }
         }
-        let nq = color_quant::NeuQuant::new(10, 256, &sample);
+        // 255 colours: index 255 stays free for the transparent pixels.
+        let nq = color_quant::NeuQuant::new(10, TRANSPARENT as usize, &sample);
         let mut palette = nq.color_map_rgb();
         palette.resize(768, 0);
         // The background exactly.
@@ -632,12 +645,49 @@ impl FrameSink for GifSink {
         // Delays in 1/100 s, rounded so that their sum keeps the frame rate.
         let cs = |k: usize| (k as f64 * 100.0 / self.fps).round() as u64;
         let delay = (cs(self.frame + 1) - cs(self.frame)).max(1) as u16;
-        let frame = gif::Frame {
-            width: self.size.0 as u16,
-            height: self.size.1 as u16,
-            delay,
-            buffer: std::borrow::Cow::Borrowed(&self.indices),
-            ..gif::Frame::default()
+        let (w, h) = (self.size.0 as usize, self.size.1 as usize);
+        let frame = if self.shown.is_empty() {
+            self.shown = self.indices.clone();
+            gif::Frame {
+                width: w as u16,
+                height: h as u16,
+                delay,
+                buffer: std::borrow::Cow::Borrowed(&self.indices),
+                ..gif::Frame::default()
+            }
+        } else {
+            // The rectangle of changed pixels (one pixel when none changed).
+            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+            for (i, (a, b)) in self.indices.iter().zip(&self.shown).enumerate() {
+                if a != b {
+                    let (x, y) = (i % w, i / w);
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+                }
+            }
+            if x0 >= x1 {
+                (x0, y0, x1, y1) = (0, 0, 1, 1);
+            }
+            self.delta.clear();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let i = y * w + x;
+                    let v = self.indices[i];
+                    self.delta
+                        .push(if v == self.shown[i] { TRANSPARENT } else { v });
+                    self.shown[i] = v;
+                }
+            }
+            gif::Frame {
+                left: x0 as u16,
+                top: y0 as u16,
+                width: (x1 - x0) as u16,
+                height: (y1 - y0) as u16,
+                delay,
+                dispose: gif::DisposalMethod::Keep,
+                transparent: Some(TRANSPARENT),
+                buffer: std::borrow::Cow::Borrowed(&self.delta),
+                ..gif::Frame::default()
+            }
         };
         enc.write_frame(&frame)
             .map_err(|e| PlotError::Encode(e.to_string()))?;

@@ -111,11 +111,16 @@ pub fn render_svg_with<T>(
     Ok((crisp(&s), out))
 }
 
-/// Move 1 px (odd-width) lines, polylines and outlined rectangles onto pixel
-/// centres (see [`render_svg_with`]). plotters writes one element a line.
+/// Tidy plotters' SVG (one element a line): move 1 px (odd-width) lines,
+/// polylines and outlined rectangles onto pixel centres (see
+/// [`render_svg_with`]), and write an element's `opacity` as its fill and
+/// stroke opacity (the same picture for a single shape, but a renderer draws
+/// a group `opacity` in a layer of its own: ten times slower for the
+/// translucent trails of an animation), dropping `opacity="1"`.
 fn crisp(svg: &str) -> String {
     let mut out = String::with_capacity(svg.len() + svg.len() / 16);
     for line in svg.split_inclusive('\n') {
+        let line = &opacity_to_paint(line);
         let shape = line.starts_with("<line ")
             || line.starts_with("<polyline ")
             || (line.starts_with("<rect ") && line.contains("fill=\"none\""));
@@ -130,6 +135,30 @@ fn crisp(svg: &str) -> String {
         out.push_str(line);
     }
     out
+}
+
+/// An element's ` opacity="v"` as ` fill-opacity="v" stroke-opacity="v"`,
+/// or nothing for `v` = 1 (see [`crisp`]).
+fn opacity_to_paint(element: &str) -> std::borrow::Cow<'_, str> {
+    const KEY: &str = " opacity=\"";
+    if !element.starts_with('<') || element.starts_with("<svg") {
+        return element.into();
+    }
+    let Some(i) = element.find(KEY) else {
+        return element.into();
+    };
+    let rest = &element[i + KEY.len()..];
+    let Some(end) = rest.find('"') else {
+        return element.into();
+    };
+    let v = &rest[..end];
+    let tail = &rest[end + 1..];
+    let head = &element[..i];
+    if v == "1" {
+        format!("{head}{tail}").into()
+    } else {
+        format!("{head} fill-opacity=\"{v}\" stroke-opacity=\"{v}\"{tail}").into()
+    }
 }
 
 /// Whether an element's stroke width (1 when not given) is an odd integer.
@@ -347,5 +376,21 @@ mod tests {
         assert!(c.contains("<rect x=\"1\" fill=\"#000\""));
         assert!(c.contains("&lt;line a"));
         assert_eq!(c.matches("translate").count(), 2);
+    }
+
+    #[test]
+    fn element_opacity_becomes_paint_opacity() {
+        let svg = "<polyline fill=\"none\" opacity=\"0.5\" stroke=\"#000\" stroke-width=\"2\"/>\n<circle cx=\"1\" opacity=\"1\" fill=\"#000\"/>\n<text opacity=\"1\" fill=\"#000\">\nopacity=\"0.5\" x\n</text>\n";
+        let c = crisp(svg);
+        assert!(c.contains(
+            "<polyline fill=\"none\" fill-opacity=\"0.5\" stroke-opacity=\"0.5\" stroke=\"#000\""
+        ));
+        assert!(c.contains("<circle cx=\"1\" fill=\"#000\"/>"));
+        assert!(c.contains("<text fill=\"#000\">"));
+        assert!(
+            c.contains("\nopacity=\"0.5\" x\n"),
+            "text content is left alone"
+        );
+        assert!(!c.contains(" opacity="));
     }
 }

@@ -322,18 +322,108 @@ fn animation_gif_has_the_frames_size_and_motion() {
         .unwrap();
         let timing = animate::render(&scene, &opts, &th, sink, |_, _| {}).unwrap();
         assert_eq!(timing.frames, 12);
-        let mut d = gif::DecodeOptions::new();
-        d.set_color_output(gif::ColorOutput::RGBA);
-        let mut dec = d.read_info(std::fs::File::open(&path).unwrap()).unwrap();
-        assert_eq!((dec.width(), dec.height()), (160, 120));
-        let mut frames = vec![];
-        while let Some(f) = dec.read_next_frame().unwrap() {
-            assert_eq!((f.width, f.height), (160, 120));
-            frames.push(f.buffer.to_vec());
-        }
+        let (size, frames) = gif_frames(&path);
+        assert_eq!(size, (160, 120));
         assert_eq!(frames.len(), 12);
         assert_not_blank(&frames[6], 4, 8);
         assert_ne!(frames[0], frames[11], "the pendulum moves");
+    }
+}
+
+/// The frames of a GIF as a viewer shows them: the first whole, each later
+/// one a rectangle drawn over the picture so far, its transparent pixels
+/// keeping what was there (RGBA).
+fn gif_frames(path: &std::path::Path) -> ((u16, u16), Vec<Vec<u8>>) {
+    let mut d = gif::DecodeOptions::new();
+    d.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = d.read_info(std::fs::File::open(path).unwrap()).unwrap();
+    let (w, h) = (dec.width(), dec.height());
+    let mut canvas = vec![0u8; 4 * w as usize * h as usize];
+    let mut frames = vec![];
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        if frames.is_empty() {
+            assert_eq!(
+                (f.left, f.top, f.width, f.height),
+                (0, 0, w, h),
+                "a whole first frame"
+            );
+        }
+        assert!(f.left + f.width <= w && f.top + f.height <= h);
+        for y in 0..f.height as usize {
+            for x in 0..f.width as usize {
+                let p = &f.buffer[4 * (y * f.width as usize + x)..][..4];
+                if p[3] > 0 {
+                    let i = 4 * ((f.top as usize + y) * w as usize + f.left as usize + x);
+                    canvas[i..i + 4].copy_from_slice(p);
+                }
+            }
+        }
+        frames.push(canvas.clone());
+    }
+    ((w, h), frames)
+}
+
+#[test]
+fn gif_stores_what_changed_and_shows_every_frame_whole() {
+    // A moving pendulum: the frames after the first are smaller than the
+    // picture, and every composed frame equals the frame as drawn (up to
+    // the palette's rounding).
+    let pr = preset("problem-s").unwrap();
+    let p = pr.model.build(pr.g).unwrap();
+    let y0 = pr.start.canonical(&p).unwrap();
+    let opts = AnimationOptions {
+        duration: 0.5,
+        fps: 10.0,
+        size: (200, 160),
+        ..Default::default()
+    };
+    let m = animate::sample_motion(
+        &p,
+        y0,
+        &Integrator::default(),
+        opts.t_end(),
+        opts.sample_dt(),
+    )
+    .unwrap();
+    let scene = Scene {
+        l: [1.0, 1.0],
+        m: [1.0, 1.0],
+        motions: vec![m],
+        caption: "delta".into(),
+    };
+    let th = Theme::default();
+    let path = tempdir().join("delta.gif");
+    let sink = animate::open_sink(
+        &path,
+        VideoFormat::Gif,
+        opts.size,
+        opts.fps,
+        &animate::scene_colors(&th, &scene),
+    )
+    .unwrap();
+    animate::render(&scene, &opts, &th, sink, |_, _| {}).unwrap();
+    let mut d = gif::DecodeOptions::new();
+    d.set_color_output(gif::ColorOutput::RGBA);
+    let mut dec = d.read_info(std::fs::File::open(&path).unwrap()).unwrap();
+    let mut areas = vec![];
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        areas.push(f.width as usize * f.height as usize);
+    }
+    assert_eq!(areas.len(), 5);
+    assert!(areas[1..].iter().all(|&a| a < 200 * 160), "{areas:?}");
+    let (_, shown) = gif_frames(&path);
+    for (k, frame) in shown.iter().enumerate() {
+        let (drawn, ()) =
+            render_rgb_with(opts.size, |a| animate::draw_frame(a, &th, &scene, &opts, k)).unwrap();
+        let far = drawn
+            .chunks_exact(3)
+            .zip(frame.chunks_exact(4))
+            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 48))
+            .count();
+        assert!(
+            far * 200 < 200 * 160,
+            "frame {k}: {far} pixels far from the drawing"
+        );
     }
 }
 
