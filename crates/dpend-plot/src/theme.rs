@@ -49,7 +49,8 @@ pub(crate) fn ensure_fonts() {
 ///
 /// *Options* (defaults): a white background, near-black text and axes, a
 /// light grey grid, a colour-blind-safe series palette (Okabe–Ito), title
-/// 22 px, axis labels 16 px, tick labels 13 px, lines 2 px.
+/// 23 px, axis labels 17 px, tick labels 14 px, lines 2 px (plotters' text
+/// sizes: the em is a size / 1.24).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Theme {
     /// Background.
@@ -95,9 +96,9 @@ impl Default for Theme {
             ],
             rod: RGBColor(50, 50, 50),
             pivot: RGBColor(0, 0, 0),
-            title_size: 22,
-            label_size: 16,
-            tick_size: 13,
+            title_size: 23,
+            label_size: 17,
+            tick_size: 14,
             line_width: 2,
         }
     }

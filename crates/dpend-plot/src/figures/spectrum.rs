@@ -98,6 +98,8 @@ impl Figure for SpectrumPlot {
             .filter(|f| f.is_finite() && *f <= f_max)
             .collect();
         for f in &modes {
+            // Labels keep off the mode lines too.
+            occ.add_series(&chart, [(*f, bottom), (*f, top)]);
             chart
                 .draw_series(DashedLineSeries::new(
                     [(*f, bottom), (*f, top)],
