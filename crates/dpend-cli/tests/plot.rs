@@ -140,10 +140,20 @@ fn animate_writes_a_gif_and_an_ensemble() {
         d.set_color_output(gif::ColorOutput::RGBA);
         let mut dec = d.read_info(std::fs::File::open(&out).unwrap()).unwrap();
         assert_eq!((dec.width(), dec.height()), (120, 100));
+        // Frames after the first hold what changed, over the picture so far.
+        let mut canvas = vec![0u8; 4 * 120 * 100];
         let mut n = 0;
         while let Some(f) = dec.read_next_frame().unwrap() {
-            let ink = f
-                .buffer
+            for y in 0..f.height as usize {
+                for x in 0..f.width as usize {
+                    let p = &f.buffer[4 * (y * f.width as usize + x)..][..4];
+                    if p[3] > 0 {
+                        let i = 4 * ((f.top as usize + y) * 120 + f.left as usize + x);
+                        canvas[i..i + 4].copy_from_slice(p);
+                    }
+                }
+            }
+            let ink = canvas
                 .chunks_exact(4)
                 .filter(|p| p[..3] != [255, 255, 255])
                 .count();
@@ -383,4 +393,50 @@ fn mp4_and_webm_with_ffmpeg() {
         let text = String::from_utf8_lossy(&probe.stdout).trim().to_string();
         assert_eq!(text, format!("{codec},320,240,20"), "{ext}");
     }
+}
+
+/// `dpend map … --png`: an energy-error map (errors over many decades) gets
+/// a logarithmic colour bar with ticks 10ᵏ; a flip map names its top colour
+/// (the cells that never flipped hold T) and keeps a linear bar.
+#[test]
+fn map_pictures_log_scale_and_flip_label() {
+    let dir = tempfile::tempdir().unwrap();
+    let svg = |kind: &str, extra: &[&str]| {
+        let npy = dir.path().join(format!("{kind}.npy"));
+        let pic = dir.path().join(format!("{kind}.svg"));
+        dpend()
+            .args([
+                "map",
+                kind,
+                "--x",
+                "theta1=-3:3:12",
+                "--y",
+                "theta2=-3:3:10",
+            ])
+            .args(extra)
+            .args(["--quiet", "--output"])
+            .arg(&npy)
+            .arg("--png")
+            .arg(&pic)
+            .assert()
+            .success();
+        std::fs::read_to_string(&pic).unwrap()
+    };
+    let e = svg("energy-error", &["--t-end", "20"]);
+    assert!(e.contains("relative energy error"));
+    let powers = e.matches("10⁻").count();
+    assert!(powers >= 3, "{powers} colour-bar ticks 10⁻ᵏ");
+    let e_notation = e
+        .as_bytes()
+        .windows(3)
+        .any(|w| w[0].is_ascii_digit() && w[1] == b'e' && w[2] == b'-');
+    assert!(!e_notation, "no 1e-10 style labels");
+    assert!(!e.contains("no flip"));
+    let f = svg("flip", &["--t-end", "5"]);
+    assert!(
+        f.contains("no flip within T = 5 s"),
+        "the top colour is named"
+    );
+    assert!(f.contains("θ1 (rad)") && f.contains("θ2 (rad)"));
+    assert!(!f.contains("10⁻"), "a flip map stays linear");
 }

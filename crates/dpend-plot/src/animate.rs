@@ -1,5 +1,6 @@
-//! Animations of the moving pendulum: frames drawn with plotters, encoded
-//! as GIF here, or piped to `ffmpeg` as MP4 or WebM.
+//! Animations of the moving pendulum: frames drawn with plotters (as SVG,
+//! rasterised by resvg like every PNG), encoded as GIF here, or piped to
+//! `ffmpeg` as MP4 or WebM.
 //!
 //! The workflow: [`sample_motion`] integrates each pendulum once and samples
 //! its dense output at exact times `k · dt` ([`AnimationOptions::sample_dt`],
@@ -9,7 +10,7 @@
 //! [`open_sink`].
 
 use crate::error::{DrawResult, PlotError};
-use crate::render::write_atomic;
+use crate::render::{render_svg_with, write_atomic, Rasterizer};
 use crate::theme::{ensure_fonts, Theme, FONT};
 use dpend::analysis::Integrator;
 use dpend::models::Pendulum;
@@ -220,16 +221,30 @@ pub fn draw_frame<DB: DrawingBackend>(
     }
     area.fill(&theme.background).draw_err()?;
     let (w, h) = area.dim_in_pixel();
+    // The text bands: two header lines (time, energy) and the caption. The
+    // pendulum's reach fits between them, so an upright bob never covers
+    // the text.
+    let fs = (h.min(w) / 28).max(11);
+    let header = (8 + 2 * (fs + 2) + 4).min(h / 3);
+    let footer = if scene.caption.is_empty() {
+        0
+    } else {
+        (fs + 12).min(h / 4)
+    };
+    let stage = area.margin(header, footer, 0, 0);
+    let (sw, sh) = stage.dim_in_pixel();
+    let (sw, sh) = (sw.max(1), sh.max(1));
     let reach = scene.l[0] + scene.l[1];
-    let half = 1.15 * reach;
-    let (ax, ay) = (w as f64 / w.min(h) as f64, h as f64 / w.min(h) as f64);
-    let mut chart = ChartBuilder::on(area)
+    let half = 1.1 * reach;
+    let side = sw.min(sh) as f64;
+    let (ax, ay) = (sw as f64 / side, sh as f64 / side);
+    let mut chart = ChartBuilder::on(&stage)
         .build_cartesian_2d(-half * ax..half * ax, -half * ay..half * ay)
         .draw_err()?;
-    let px_per_m = w.min(h) as f64 / (2.0 * half);
+    let px_per_m = side / (2.0 * half);
     let n = scene.motions.len();
     let single = n == 1;
-    let rod_w = ((w.min(h) as f64 / 160.0).round() as u32).max(2);
+    let rod_w = ((side / 160.0).round() as u32).max(2);
 
     // Trails: fading from old (transparent) to new, in bands of one alpha.
     let back = (opts.trail / opts.sample_dt()).round() as usize;
@@ -332,27 +347,31 @@ pub fn draw_frame<DB: DrawingBackend>(
         .draw_err()?;
 
     // Overlay: time and energy of the first pendulum.
-    let fs = (h.min(w) / 28).max(11);
     let style = (FONT, fs).into_font().color(&theme.foreground);
     let t_now = first.t[i];
     let e0 = first.energy[0];
     let e = first.energy[i];
     let scale = e0.abs().max(1e-300);
     area.draw(&Text::new(
-        format!("t = {t_now:.2} s"),
+        format!("t = {} s", crate::ticks::fixed(t_now, 2)),
         (8, 6),
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
     .draw_err()?;
     area.draw(&Text::new(
-        format!("E = {e:.4} J   ΔE/|E₀| = {:.1e}", (e - e0) / scale),
+        format!(
+            // An em space: SVG text collapses runs of plain spaces.
+            "E = {} J\u{2003}ΔE/|E₀| = {}",
+            crate::ticks::fixed(e, 4),
+            crate::ticks::sci((e - e0) / scale, 2)
+        ),
         (8, 8 + fs as i32 + 2),
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
     .draw_err()?;
     if !scene.caption.is_empty() {
         area.draw(&Text::new(
-            scene.caption.clone(),
+            crate::ticks::typeset(&scene.caption),
             (8, h as i32 - 8),
             style.pos(Pos::new(HPos::Left, VPos::Bottom)),
         ))
@@ -487,17 +506,15 @@ pub fn render(
     let (w, h) = opts.size;
     let frames = opts.frames();
     let mut buf = vec![0u8; 3 * w as usize * h as usize];
+    let mut raster = Rasterizer::new((w, h), theme)?;
     let mut timing = RenderTiming {
         frames,
         ..RenderTiming::default()
     };
     for k in 0..frames {
         let t0 = Instant::now();
-        {
-            let area = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
-            draw_frame(&area, theme, scene, opts, k)?;
-            area.present().draw_err()?;
-        }
+        let (svg, ()) = render_svg_with((w, h), |area| draw_frame(area, theme, scene, opts, k))?;
+        raster.rasterize_into(&svg, &mut buf)?;
         let t1 = Instant::now();
         sink.push(&buf)?;
         timing.draw += t1 - t0;
@@ -514,7 +531,10 @@ pub fn render(
 /// trained on the first frame plus blends of the scene's colours with the
 /// background, then a 15-bit lookup table per pixel. One palette keeps
 /// colours steady from frame to frame and the per-frame cost at a table
-/// look-up per pixel.
+/// look-up per pixel. After the first frame, each frame is stored as the
+/// rectangle that changed, its unchanged pixels transparent (index
+/// [`TRANSPARENT`]) over the previous frame, which it keeps: anti-aliased
+/// frames have many shades, and most of them stay from frame to frame.
 struct GifSink {
     path: PathBuf,
     size: (u32, u32),
@@ -526,8 +546,15 @@ struct GifSink {
     lut: Vec<u8>,
     filled: Vec<bool>,
     indices: Vec<u8>,
+    /// The picture shown so far (palette indices).
+    shown: Vec<u8>,
+    /// The changed rectangle of a frame.
+    delta: Vec<u8>,
     frame: usize,
 }
+
+/// The palette index left free for "unchanged" pixels.
+const TRANSPARENT: u8 = 255;
 
 impl GifSink {
     fn new(path: &Path, size: (u32, u32), fps: f64, colors: &[RGBColor]) -> Self {
@@ -542,6 +569,8 @@ impl GifSink {
             lut: vec![0; 1 << 15],
             filled: vec![false; 1 << 15],
             indices: vec![0; size.0 as usize * size.1 as usize],
+            shown: Vec::new(),
+            delta: Vec::new(),
             frame: 0,
         }
     }
@@ -573,7 +602,8 @@ impl GifSink {
                 }
             }
         }
-        let nq = color_quant::NeuQuant::new(10, 256, &sample);
+        // 255 colours: index 255 stays free for the transparent pixels.
+        let nq = color_quant::NeuQuant::new(10, TRANSPARENT as usize, &sample);
         let mut palette = nq.color_map_rgb();
         palette.resize(768, 0);
         // The background exactly.
@@ -615,12 +645,49 @@ impl FrameSink for GifSink {
         // Delays in 1/100 s, rounded so that their sum keeps the frame rate.
         let cs = |k: usize| (k as f64 * 100.0 / self.fps).round() as u64;
         let delay = (cs(self.frame + 1) - cs(self.frame)).max(1) as u16;
-        let frame = gif::Frame {
-            width: self.size.0 as u16,
-            height: self.size.1 as u16,
-            delay,
-            buffer: std::borrow::Cow::Borrowed(&self.indices),
-            ..gif::Frame::default()
+        let (w, h) = (self.size.0 as usize, self.size.1 as usize);
+        let frame = if self.shown.is_empty() {
+            self.shown = self.indices.clone();
+            gif::Frame {
+                width: w as u16,
+                height: h as u16,
+                delay,
+                buffer: std::borrow::Cow::Borrowed(&self.indices),
+                ..gif::Frame::default()
+            }
+        } else {
+            // The rectangle of changed pixels (one pixel when none changed).
+            let (mut x0, mut y0, mut x1, mut y1) = (w, h, 0, 0);
+            for (i, (a, b)) in self.indices.iter().zip(&self.shown).enumerate() {
+                if a != b {
+                    let (x, y) = (i % w, i / w);
+                    (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x + 1), y1.max(y + 1));
+                }
+            }
+            if x0 >= x1 {
+                (x0, y0, x1, y1) = (0, 0, 1, 1);
+            }
+            self.delta.clear();
+            for y in y0..y1 {
+                for x in x0..x1 {
+                    let i = y * w + x;
+                    let v = self.indices[i];
+                    self.delta
+                        .push(if v == self.shown[i] { TRANSPARENT } else { v });
+                    self.shown[i] = v;
+                }
+            }
+            gif::Frame {
+                left: x0 as u16,
+                top: y0 as u16,
+                width: (x1 - x0) as u16,
+                height: (y1 - y0) as u16,
+                delay,
+                dispose: gif::DisposalMethod::Keep,
+                transparent: Some(TRANSPARENT),
+                buffer: std::borrow::Cow::Borrowed(&self.delta),
+                ..gif::Frame::default()
+            }
         };
         enc.write_frame(&frame)
             .map_err(|e| PlotError::Encode(e.to_string()))?;

@@ -1,7 +1,7 @@
 //! One look for every picture.
 
 use plotters::style::{FontStyle, RGBColor};
-use std::sync::Once;
+use std::sync::{Arc, Once, OnceLock};
 
 /// DejaVu Sans (fonts/DejaVuSans.ttf, Bitstream Vera licence, see
 /// fonts/LICENSE-DejaVu): compiled in, so no system fonts are needed.
@@ -11,7 +11,28 @@ static DEJAVU_SANS: &[u8] = include_bytes!("../fonts/DejaVuSans.ttf");
 /// first use.
 pub const FONT: &str = "sans-serif";
 
+/// The family name inside the shipped font file.
+pub(crate) const FONT_NAME: &str = "DejaVu Sans";
+
 static FONTS: Once = Once::new();
+
+static FONT_DB: OnceLock<Arc<resvg::usvg::fontdb::Database>> = OnceLock::new();
+
+/// The fonts the rasteriser knows: the shipped one alone, also standing for
+/// the generic families (`sans-serif`, which the SVG names), never a system
+/// font.
+pub(crate) fn font_db() -> Arc<resvg::usvg::fontdb::Database> {
+    FONT_DB
+        .get_or_init(|| {
+            let mut db = resvg::usvg::fontdb::Database::new();
+            db.load_font_data(DEJAVU_SANS.to_vec());
+            db.set_sans_serif_family(FONT_NAME);
+            db.set_serif_family(FONT_NAME);
+            db.set_monospace_family(FONT_NAME);
+            Arc::new(db)
+        })
+        .clone()
+}
 
 /// Register the shipped font with plotters (once per process).
 pub(crate) fn ensure_fonts() {
@@ -28,7 +49,8 @@ pub(crate) fn ensure_fonts() {
 ///
 /// *Options* (defaults): a white background, near-black text and axes, a
 /// light grey grid, a colour-blind-safe series palette (Okabe–Ito), title
-/// 22 px, axis labels 16 px, tick labels 13 px, lines 2 px.
+/// 23 px, axis labels 17 px, tick labels 14 px, lines 2 px (plotters' text
+/// sizes: the em is a size / 1.24).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Theme {
     /// Background.
@@ -74,9 +96,9 @@ impl Default for Theme {
             ],
             rod: RGBColor(50, 50, 50),
             pivot: RGBColor(0, 0, 0),
-            title_size: 22,
-            label_size: 16,
-            tick_size: 13,
+            title_size: 23,
+            label_size: 17,
+            tick_size: 14,
             line_width: 2,
         }
     }
