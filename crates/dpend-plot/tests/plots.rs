@@ -427,17 +427,10 @@ fn gif_stores_what_changed_and_shows_every_frame_whole() {
     }
 }
 
-#[test]
-fn ffmpeg_missing_is_named() {
-    if animate::find_program("ffmpeg").is_some() {
-        return;
-    }
-    let e = match animate::open_sink("x.mp4".as_ref(), VideoFormat::Mp4, (64, 64), 30.0, &[]) {
-        Err(e) => e,
-        Ok(_) => panic!("ffmpeg found"),
-    };
-    assert!(e.to_string().contains("ffmpeg"), "{e}");
-}
+// A missing ffmpeg is named: tested end to end, whether or not this
+// machine has ffmpeg, by dpend-cli's tests/plot.rs
+// (`mp4_without_ffmpeg_names_it` runs the binary with an empty PATH); a
+// test here that returned early when ffmpeg is installed passed untested.
 
 /// A figure of one thing: a straight line, or a text.
 enum Probe {
