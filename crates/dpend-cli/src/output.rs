@@ -219,6 +219,17 @@ impl Staged {
         if path.is_dir() {
             anyhow::bail!("{} is a directory", path.display());
         }
+        // The rename would replace a device, FIFO or socket with a regular
+        // file (as root, `-o /dev/null` would replace /dev/null itself).
+        if std::fs::metadata(path).is_ok_and(|m| !m.is_file()) {
+            anyhow::bail!(
+                "{} is not a regular file (a device, FIFO or socket): dpend writes a file \
+                 through a temporary file renamed into place, which would replace it; name a \
+                 regular file, or leave the output flag out to write to stdout (where the \
+                 command can)",
+                path.display()
+            );
+        }
         let dir = match path.parent() {
             Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
             _ => std::path::PathBuf::from("."),

@@ -130,7 +130,15 @@ impl ScenarioFile {
 /// A [`UsageError`] naming the file and, for TOML errors, the line and field.
 pub fn read_scenario(path: &Path) -> Result<ScenarioFile, UsageError> {
     let text = read_limited(path, SCENARIO_LIMIT, "scenario file")?;
-    toml::from_str(&text).map_err(|e| UsageError(format!("scenario file {}: {e}", path.display())))
+    parse_scenario(&text, &path.display().to_string())
+}
+
+/// Parse the text of a scenario file (`name` names it in errors).
+///
+/// # Errors
+/// A [`UsageError`] naming the file and, for TOML errors, the line and field.
+pub fn parse_scenario(text: &str, name: &str) -> Result<ScenarioFile, UsageError> {
+    toml::from_str(text).map_err(|e| UsageError(format!("scenario file {name}: {e}")))
 }
 
 /// The largest scenario file read, bytes (1 MiB: a scenario is a page).
@@ -396,6 +404,15 @@ pub fn layered(src: &Sources<'_>) -> Result<Layered, UsageError> {
         Some(p) => Some(read_scenario(p)?),
         None => None,
     };
+    layered_with(file, src)
+}
+
+/// [`layered`] with the scenario file already read (`src.config` is not
+/// read).
+///
+/// # Errors
+/// As [`layered`], but for reading the file.
+pub fn layered_with(file: Option<ScenarioFile>, src: &Sources<'_>) -> Result<Layered, UsageError> {
     let preset_name = src
         .preset
         .clone()
@@ -712,7 +729,9 @@ pub struct Forces {
     pub sensors: bool,
 }
 
-fn nums(
+/// The comma-separated numbers of `spec`, as many as `n` allows (`what`
+/// names the value in errors).
+pub fn nums(
     spec: &str,
     what: &str,
     n: std::ops::RangeInclusive<usize>,
@@ -741,12 +760,15 @@ fn joint_friction(
         .map_err(|e| UsageError(e.to_string()))
 }
 
-fn parse_friction(joint: Joint, spec: &str) -> Result<JointFriction, UsageError> {
+/// A `--shoulder-friction`/`--elbow-friction` spec: `DAMPING,KINETIC,BREAKAWAY`.
+pub fn parse_friction(joint: Joint, spec: &str) -> Result<JointFriction, UsageError> {
     let v = nums(spec, &format!("--{}-friction", joint.name()), 3..=3)?;
     joint_friction(joint, v[0], v[1], Some(v[2]))
 }
 
-fn parse_torque(joint: Joint, spec: &str) -> Result<TorqueDrive, UsageError> {
+/// A torque drive spec (`constant:T`, `sine:A,F[,PHASE]`, `step:T,B,A`,
+/// `table:FILE.csv`, `none`); a table is read from its file.
+pub fn parse_torque(joint: Joint, spec: &str) -> Result<TorqueDrive, UsageError> {
     let what = format!("{} torque", joint.name());
     let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
     let err = |e: dpend::models::DriveError| UsageError(format!("{what}: {e}"));
@@ -774,7 +796,8 @@ fn parse_torque(joint: Joint, spec: &str) -> Result<TorqueDrive, UsageError> {
     }
 }
 
-fn parse_pivot(spec: &str) -> Result<PivotMotion, UsageError> {
+/// A pivot motion spec (`vertical:A,F`, `horizontal:A,F`, `fixed`).
+pub fn parse_pivot(spec: &str) -> Result<PivotMotion, UsageError> {
     let (kind, rest) = spec.split_once(':').unwrap_or((spec, ""));
     let err = |e: dpend::models::DriveError| UsageError(format!("pivot: {e}"));
     match kind.trim() {

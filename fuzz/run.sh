@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# The fuzz targets (fuzz/README.md), each for a short seeded run: CI's
+# fuzz step, a minute in all. Installs cargo-fuzz when it is missing.
+#
+#   fuzz/run.sh              every target, FUZZ_SECONDS (default 8) each
+#   fuzz/run.sh npy 600      one target, ten minutes
+#
+# A crash fails the run; libFuzzer prints the input and saves it under
+# fuzz/artifacts/TARGET/ (fuzz/README.md: what to do with it).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+# cargo-fuzz passes nightly flags (-Z, -Cpasses=sancov-module, ...):
+# RUSTC_BOOTSTRAP=1 lets the stable toolchain take them.
+export RUSTC_BOOTSTRAP=1
+# The version this was set up with (its own lock file: --locked).
+CARGO_FUZZ_VERSION=0.13.2
+if ! cargo fuzz --version >/dev/null 2>&1; then
+  echo "== cargo install cargo-fuzz $CARGO_FUZZ_VERSION"
+  cargo install cargo-fuzz --locked --version "$CARGO_FUZZ_VERSION"
+fi
+targets=${1:-$(cargo fuzz list)}
+secs=${2:-${FUZZ_SECONDS:-8}}
+# AddressSanitizer by default (the Rust code is safe; ASan watches the C
+# of the dependencies and allocation sizes); FUZZ_SANITIZER=none builds
+# faster and runs faster.
+san=${FUZZ_SANITIZER:-address}
+echo "== cargo fuzz build (sanitizer: $san)"
+cargo fuzz build --sanitizer "$san"
+# New inputs a run finds go to a scratch corpus, not into fuzz/corpus/.
+scratch=$(mktemp -d)
+trap 'rm -rf "$scratch"' EXIT
+for t in $targets; do
+  echo "== fuzz $t: ${secs} s, seed 1"
+  mkdir -p "$scratch/$t"
+  log="$scratch/$t.log"
+  if ! cargo fuzz run --sanitizer "$san" "$t" "$scratch/$t" "fuzz/corpus/$t" -- \
+    -seed=1 -max_total_time="$secs" -timeout=10 -rss_limit_mb=4096 \
+    -print_final_stats=1 >"$log" 2>&1; then
+    tail -n 80 "$log" >&2
+    echo "fuzz target $t failed: the input is in fuzz/artifacts/$t/ (fuzz/README.md)" >&2
+    exit 1
+  fi
+  grep -E '^(INFO: seed corpus|#[0-9]+[[:space:]]+(INITED|DONE))|^Done|stat::number_of_executed_units' "$log" || true
+done
+echo "== fuzz: every target ran ${secs} s without a crash"
