@@ -8,6 +8,7 @@
 # A crash fails the run; libFuzzer prints the input and saves it under
 # fuzz/artifacts/TARGET/ (fuzz/README.md: what to do with it).
 set -euo pipefail
+echo "== fuzz (fuzz/run.sh)"
 cd "$(dirname "$0")/.."
 export CARGO_TERM_COLOR=never
 # cargo-fuzz passes nightly flags (-Z, -Cpasses=sancov-module, ...):
@@ -21,12 +22,15 @@ if ! cargo fuzz --version >/dev/null 2>&1; then
 fi
 targets=${1:-$(cargo fuzz list)}
 secs=${2:-${FUZZ_SECONDS:-8}}
-# AddressSanitizer by default (the Rust code is safe; ASan watches the C
-# of the dependencies and allocation sizes); FUZZ_SANITIZER=none builds
-# faster and runs faster.
-san=${FUZZ_SANITIZER:-address}
-echo "== cargo fuzz build (sanitizer: $san)"
-cargo fuzz build --sanitizer "$san"
+# CI builds fast: the dev profile, no sanitizer (the code is safe Rust;
+# the build of every dependency with coverage instrumentation is most of
+# the time). A long run wants FUZZ_RELEASE=1 (optimised, several times
+# the executions per second) and may add FUZZ_SANITIZER=address.
+san=${FUZZ_SANITIZER:-none}
+profile=--dev
+[ "${FUZZ_RELEASE:-0}" = 1 ] && profile=--release
+echo "== cargo fuzz build $profile --sanitizer $san"
+cargo fuzz build "$profile" --sanitizer "$san"
 # New inputs a run finds go to a scratch corpus, not into fuzz/corpus/.
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
@@ -34,7 +38,7 @@ for t in $targets; do
   echo "== fuzz $t: ${secs} s, seed 1"
   mkdir -p "$scratch/$t"
   log="$scratch/$t.log"
-  if ! cargo fuzz run --sanitizer "$san" "$t" "$scratch/$t" "fuzz/corpus/$t" -- \
+  if ! cargo fuzz run "$profile" --sanitizer "$san" "$t" "$scratch/$t" "fuzz/corpus/$t" -- \
     -seed=1 -max_total_time="$secs" -timeout=10 -rss_limit_mb=4096 \
     -print_final_stats=1 >"$log" 2>&1; then
     tail -n 80 "$log" >&2

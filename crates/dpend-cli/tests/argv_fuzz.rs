@@ -539,139 +539,23 @@ fn value_for(rng: &mut Rng, opt: &Opt, presets: &[String], nasty: u64) -> String
 
 /// Valid command lines, short runs: half the cases start from one, so
 /// that the nasty values also reach the code that writes the outputs.
-const BASES: &[&[&str]] = &[
-    &["presets"],
-    &[
-        "simulate",
-        "--preset",
-        "problem-s",
-        "--t-end",
-        "0.2",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &[
-        "simulate", "--config", "s.toml", "--t-end", "0.2", "--format", "json", "-o", "out.json",
-    ],
-    &[
-        "simulate",
-        "--preset",
-        "paper-stiction-slow",
-        "--t-end",
-        "0.5",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &[
-        "poincare",
-        "--preset",
-        "problem-s",
-        "--t-end",
-        "20",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &[
-        "poincare",
-        "--energy",
-        "-15",
-        "--seed-angle",
-        "-1:1:2",
-        "--t-end",
-        "5",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &[
-        "lyapunov",
-        "--preset",
-        "problem-s",
-        "--t-end",
-        "5",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &["classify", "--preset", "problem-s", "--t-end", "10"],
-    &["linearize", "--about", "up-up", "--input", "both"],
-    &[
-        "linerr",
-        "--deflect",
-        "2",
-        "--degrees",
-        "--t-end",
-        "1",
-        "-q",
-        "-o",
-        "out.csv",
-    ],
-    &[
-        "plot",
-        "trace",
-        "--preset",
-        "problem-s",
-        "--t-end",
-        "1",
-        "-q",
-        "-o",
-        "o.png",
-    ],
-    &[
-        "plot",
-        "timeseries",
-        "--preset",
-        "problem-s",
-        "--t-end",
-        "1",
-        "-q",
-        "-o",
-        "o.svg",
-    ],
-    &[
-        "animate",
-        "--preset",
-        "problem-s",
-        "--duration",
-        "0.2",
-        "--width",
-        "64",
-        "--height",
-        "64",
-        "-q",
-        "-o",
-        "o.gif",
-    ],
-    &[
-        "map",
-        "flip",
-        "--x",
-        "theta1=-1:1:4",
-        "--y",
-        "theta2=-1:1:4",
-        "--t-end",
-        "0.2",
-        "--quiet",
-        "-o",
-        "o.npy",
-    ],
-    &[
-        "map",
-        "final",
-        "--x",
-        "theta1=-1:1:3",
-        "--y",
-        "omega1=-1:1:2",
-        "--t-end",
-        "0.2",
-        "--quiet",
-        "-o",
-        "o.npy",
-    ],
-    &["merge", "part1.npy", "part2.npy", "-o", "o.npy"],
+const BASES: &[&str] = &[
+    "presets",
+    "simulate --preset problem-s --t-end 0.2 -q -o out.csv",
+    "simulate --config s.toml --t-end 0.2 --format json -o out.json",
+    "simulate --preset paper-stiction-slow --t-end 0.5 -q -o out.csv",
+    "poincare --preset problem-s --t-end 20 -q -o out.csv",
+    "poincare --energy -15 --seed-angle -1:1:2 --t-end 5 -q -o out.csv",
+    "lyapunov --preset problem-s --t-end 20 -q -o out.csv",
+    "classify --preset problem-s --t-end 20",
+    "linearize --about up-up --input both",
+    "linerr --deflect 2 --degrees --t-end 1 -q -o out.csv",
+    "plot trace --preset problem-s --t-end 1 -q -o o.png",
+    "plot timeseries --preset problem-s --t-end 1 -q -o o.svg",
+    "animate --preset problem-s --duration 0.2 --width 64 --height 64 -q -o o.gif",
+    "map flip --x theta1=-1:1:4 --y theta2=-1:1:4 --t-end 0.2 --quiet -o o.npy",
+    "map final --preset problem-s --x theta1=-1:1:3 --y omega1=-1:1:2 --t-end 0.2 --quiet -o o.npy",
+    "merge part1.npy part2.npy -o o.npy",
 ];
 
 /// A scenario file with random keys and values.
@@ -776,7 +660,7 @@ fn command_line(
     let from_base = rng.chance(50);
     if from_base {
         let base = BASES[rng.below(BASES.len())];
-        argv = base.iter().map(|s| s.to_string()).collect();
+        argv = base.split_whitespace().map(str::to_string).collect();
         cmd = argv[0].clone();
         // Drop a word or two.
         for _ in 0..rng.below(3) {
@@ -1155,6 +1039,27 @@ fn random_command_lines_exit_0_1_or_2_and_leave_nothing_behind_on_failure() {
     let fixture_dir = work.path().join("fixtures");
     std::fs::create_dir(&fixture_dir).expect("mkdir");
     fixtures(&fixture_dir);
+
+    // The valid command lines are valid (else half the cases would test
+    // only the first check they fail).
+    for (k, base) in BASES.iter().enumerate() {
+        let scratch = work.path().join(format!("base{k}"));
+        std::fs::create_dir(&scratch).expect("mkdir");
+        copy_tree(&fixture_dir, &scratch);
+        let out = Command::new(bin())
+            .args(base.split_whitespace())
+            .current_dir(&scratch)
+            .stdin(Stdio::null())
+            .stdout(Stdio::null())
+            .output()
+            .expect("run");
+        assert!(
+            out.status.success(),
+            "dpend {base}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let _ = std::fs::remove_dir_all(&scratch);
+    }
 
     let next = AtomicUsize::new(0);
     let failures = Mutex::new(Vec::<String>::new());
