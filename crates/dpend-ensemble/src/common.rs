@@ -126,7 +126,13 @@ pub(crate) fn member_rhs(
 /// `[0, t_end]`: `(hs, t_new, last)`.
 #[inline(always)]
 pub(crate) fn next_step(t: f64, dt: f64, t_end: f64) -> (f64, f64, bool) {
-    let remaining = t_end - t;
+    // An interrupt (dpend_ode::interrupt) makes this the last step: the
+    // values are then meaningless, and the caller discards them.
+    let remaining = if dpend_ode::interrupt::requested() {
+        0.0
+    } else {
+        t_end - t
+    };
     let last = dt * (1.0 + 1e-12) >= remaining;
     let hs = if last { remaining } else { dt };
     (hs, if last { t_end } else { t + hs }, last)

@@ -568,7 +568,7 @@ pub(crate) fn tile(
                 prep[c] = ch.prepare(&s);
             }
         }
-        if !run.iter().any(|&r| r) {
+        if !run.iter().any(|&r| r) || dpend_ode::interrupt::requested() {
             break;
         }
         let hs: [V; CHUNKS] = std::array::from_fn(|c| prep[c].hs);

@@ -299,6 +299,7 @@ impl<S: System<N>, const N: usize> Stepper<N> for Dopri5<S, N> {
         if self.finished() {
             return Ok(StepStatus::Finished);
         }
+        crate::interrupt::check(self.t)?;
         let mut nonfinite = false;
         loop {
             let (h, last) =

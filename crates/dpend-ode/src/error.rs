@@ -52,6 +52,12 @@ pub enum OdeError {
         /// The limit.
         max_steps: u64,
     },
+    /// The run was stopped from outside ([`crate::interrupt::request`]).
+    #[error("interrupted at t = {t}")]
+    Interrupted {
+        /// Time reached.
+        t: f64,
+    },
 }
 
 pub(crate) fn check_finite(field: &'static str, v: f64) -> Result<(), OdeError> {

@@ -519,6 +519,7 @@ impl<S: System<N>, const N: usize> Stepper<N> for Gauss<S, N> {
         if self.finished() {
             return Ok(StepStatus::Finished);
         }
+        crate::interrupt::check(self.t)?;
         match self.order {
             GaussOrder::Four => self.step_s(&GL4),
             GaussOrder::Six => self.step_s(&GL6),

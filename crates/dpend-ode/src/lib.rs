@@ -56,6 +56,7 @@ pub mod error;
 pub mod event;
 pub mod gauss;
 pub mod grid;
+pub mod interrupt;
 pub mod jacobian;
 pub mod num;
 pub mod rk4;

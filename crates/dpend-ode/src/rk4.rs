@@ -123,6 +123,7 @@ impl<S: System<N>, const N: usize> Stepper<N> for Rk4<S, N> {
         if self.finished() {
             return Ok(StepStatus::Finished);
         }
+        crate::interrupt::check(self.t)?;
         let remaining = (self.t_end - self.t) * self.dir;
         let last = self.h * (1.0 + 1e-12) >= remaining;
         let h = if last { remaining } else { self.h };

@@ -1,0 +1,28 @@
+//! `dpend._native`: the dpend Python package's native module (PyO3).
+//!
+//! The numerical work is the dpend crates'; this crate converts arguments
+//! (NumPy float64 arrays in and out), calls, and turns errors into Python
+//! exceptions. The public Python API is `python/dpend/__init__.py`, which
+//! re-exports what is here (and adds `OdeResult` and `dpend.dask`).
+
+mod convert;
+mod error;
+mod model;
+mod run;
+mod simulate;
+
+use pyo3::prelude::*;
+
+/// The native module.
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("IntegrationError", py.get_type::<error::IntegrationError>())?;
+    m.add_class::<model::PyPendulum>()?;
+    m.add_class::<model::PyPreset>()?;
+    m.add_function(wrap_pyfunction!(model::preset, m)?)?;
+    m.add_function(wrap_pyfunction!(model::presets, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    Ok(())
+}
