@@ -22,6 +22,13 @@ time `t` it reached.
 
 from __future__ import annotations
 
+import inspect as _inspect
+
+# NumPy first: the native module's arrays need its C API, and importing it
+# here (not lazily at the first call) keeps a Ctrl-C during that import
+# away from the native code.
+import numpy as _np  # noqa: F401
+
 from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
 
@@ -72,3 +79,4 @@ def simulate(pendulum, y0, t_end, **options) -> OdeResult:
 
 simulate.__doc__ = _native.simulate.__doc__
 simulate.__wrapped__ = _native.simulate  # type: ignore[attr-defined]
+simulate.__signature__ = _inspect.signature(_native.simulate)  # type: ignore[attr-defined]

@@ -21,6 +21,13 @@ pub fn as_array<'py>(
             obj.get_type().name()?
         )));
     }
+    if let Ok(kind) = obj.getattr("dtype").and_then(|d| d.getattr("kind")) {
+        if kind.extract::<String>().is_ok_and(|k| k == "c") {
+            return Err(pyo3::exceptions::PyTypeError::new_err(format!(
+                "`{name}` must be real numbers, not complex"
+            )));
+        }
+    }
     let np = py.import("numpy")?;
     let f64t = np.getattr("float64")?;
     let kw = pyo3::types::PyDict::new(py);

@@ -145,8 +145,9 @@ pub fn drive<S: dpend::ode::System<4> + Copy>(
     }
 }
 
-/// Steps a run may take inline, without a thread to watch for Ctrl-C (about 2 ms).
-const INLINE_STEPS: u64 = 20_000;
+/// Steps a run may take inline, without a thread to watch for Ctrl-C
+/// (about 0.3 ms in a release build, 0.1 s in a debug one).
+const INLINE_STEPS: u64 = 2_000;
 
 /// Most samples one call may return (3.2 GB of states).
 pub const MAX_SAMPLES: usize = 100_000_000;
