@@ -56,7 +56,7 @@ fn starts_like_a_command(s: &str) -> bool {
         }
         rest = tail.trim_start();
     }
-    ["dpend ", "cargo ", "scripts/", "e2e/", "python3 ", "./"]
+    ["dpend ", "cargo ", "scripts/", "e2e/", "python3 ", "./", ".venv/"]
         .iter()
         .any(|p| rest.starts_with(p))
         || rest == "dpend"
@@ -324,6 +324,9 @@ fn kind_of(doc: &Documented) -> Kind {
     // `cargo run --release -p dpend-cli -- ARGS` is `dpend ARGS` (the README
     // says so); the build it implies is the one this test runs on.
     let cmd = cmd.replace("cargo run --release -p dpend-cli -- ", "dpend ");
+    if is_python_package_command(&cmd) {
+        return Kind::Skip("the Python package's: .ci/run runs it as written");
+    }
     if cmd.contains("cargo ")
         || cmd.contains("scripts/bench-")
         || cmd.contains("scripts/check-doc-links")
@@ -332,6 +335,33 @@ fn kind_of(doc: &Documented) -> Kind {
         return Kind::Slow(cmd);
     }
     Kind::Here(shrink(&cmd))
+}
+
+/// The Python package's commands (its install into `.venv`, its tests and
+/// benchmarks) need the package built from `python/`: `.ci/run` runs them,
+/// as written, from the repository root.
+fn is_python_package_command(cmd: &str) -> bool {
+    cmd.contains("./python") || cmd.contains("python/") || cmd.contains(".venv/")
+}
+
+#[test]
+fn ci_runs_the_documented_python_commands() {
+    let ci = std::fs::read_to_string(root().join(".ci/run")).expect(".ci/run");
+    let ci_lines: Vec<&str> = ci.lines().map(str::trim).collect();
+    let mut n = 0;
+    for d in documented() {
+        let (cmd, _) = without_comment(&d.text);
+        if is_python_package_command(&cmd) {
+            n += 1;
+            assert!(
+                ci_lines.contains(&cmd.as_str()),
+                "{}:{}: `{cmd}` is not a line of .ci/run (the Python package's documented commands run there as written)",
+                d.file,
+                d.line
+            );
+        }
+    }
+    assert!(n >= 2, "the README documents the Python package's install and tests");
 }
 
 fn expected_code(doc: &Documented) -> i32 {

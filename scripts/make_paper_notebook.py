@@ -1,0 +1,113 @@
+"""Writes examples/paper.ipynb (cells without outputs; CI executes it)."""
+import sys
+import nbformat as nbf
+
+cells = []
+md = lambda s: cells.append(nbf.v4.new_markdown_cell(s.strip()))
+code = lambda s: cells.append(nbf.v4.new_code_cell(s.strip()))
+
+md("""
+# The paper's runs from Python
+
+"Simulation of Double Pendulum" (`shared/seed/`), figure by figure, with the
+`dpend` Python package and matplotlib — the *correct* physics (see
+`shared/seed/ERRATA.md`). Install: `pip install './python[test]'` from the
+repository root. CI executes this notebook (`python/tests/test_notebook.py`).
+""")
+code("""
+import numpy as np
+import matplotlib
+import matplotlib.pyplot as plt
+import dpend
+
+plt.rcParams.update({"figure.dpi": 110, "axes.grid": True, "grid.alpha": 0.3})
+print("dpend", dpend.__version__)
+""")
+md("""
+## Traces of the bobs (Appendix B)
+
+The paper's Appendix B pendulum (m1 = 2, m2 = 1, l1 = 1, l2 = 2) released
+1 mrad from upright: the paper's own start (π, π, 0, 0) is an unstable
+equilibrium, whose motion would be pure round-off.
+""")
+code("""
+s = dpend.preset("paper-appendix-b-tilted")
+p = s.pendulum
+sol = dpend.simulate(p, s.y0, s.t_end, dt=s.dt)
+x1, y1, x2, y2 = p.positions(sol.y)
+fig, ax = plt.subplots(figsize=(5.5, 5.5))
+ax.plot(x1, y1, lw=0.6, label="bob 1")
+ax.plot(x2, y2, lw=0.6, label="bob 2")
+ax.plot(0, 0, "ko", ms=4)
+ax.set(aspect="equal", xlabel="x (m)", ylabel="y (m)", title=f"{s.name}: traces over {s.t_end:g} s")
+ax.legend(loc="lower right");
+""")
+md("""
+## Energy at every instant
+
+Without friction the Hamiltonian is conserved; the relative error of the
+integrator (Dormand–Prince 5(4) at 1e-10) stays near 1e-9.
+""")
+code("""
+t, h = sol.t, sol.energy
+kin, pot, tot = p.energy(sol.y, parts=True)
+fig, (a, b) = plt.subplots(2, 1, figsize=(7, 5), sharex=True)
+a.plot(t, kin, label="kinetic T"); a.plot(t, pot, label="potential V"); a.plot(t, tot, "k", label="H = T + V")
+a.set(ylabel="energy (J)"); a.legend(ncol=3, fontsize=8)
+b.semilogy(t[1:], np.maximum(np.abs(h[1:] - h[0]) / abs(h[0]), 1e-17))
+b.set(xlabel="t (s)", ylabel="|H − H(0)| / |H(0)|")
+print(f"max relative energy error {sol.energy_drift:.2e}, {sol.nfev} evaluations")
+""")
+md("""
+## The four state variables against each other
+
+Problem S (m = l = 1, from (2.0, 2.5, 0, 0)) is chaotic: its phase portraits
+fill regions instead of closing curves.
+""")
+code("""
+ps = dpend.preset("problem-s")
+sol_s = dpend.simulate(ps.pendulum, ps.y0, 100.0, dt=0.01)
+def wrap(a):
+    # Angles into [−π, π).
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+def broken(y):
+    # (θ1, θ2, ω1, ω2) with the angles wrapped, and NaN where they jump by
+    # 2π, so that no line is drawn across the plot.
+    y = np.array(y, dtype=float)
+    y[:2] = wrap(y[:2])
+    jump = np.any(np.abs(np.diff(y[:2], axis=1)) > np.pi, axis=0)
+    return np.insert(y, np.flatnonzero(jump) + 1, np.nan, axis=1)
+
+th1, th2, w1, w2 = broken(sol_s.y)
+pairs = [(th1, th2, "θ1", "θ2"), (th1, w1, "θ1", "ω1"), (th2, w2, "θ2", "ω2"),
+         (w1, w2, "ω1", "ω2"), (th1, w2, "θ1", "ω2"), (th2, w1, "θ2", "ω1")]
+fig, axes = plt.subplots(2, 3, figsize=(10, 6.2))
+for ax, (u, v, nu, nv) in zip(axes.flat, pairs):
+    ax.plot(u, v, lw=0.25)
+    ax.set(xlabel=nu + (" (rad)" if "θ" in nu else " (rad/s)"), ylabel=nv + (" (rad)" if "θ" in nv else " (rad/s)"))
+fig.suptitle("problem S: state variables against each other, 0–100 s")
+fig.tight_layout()
+""")
+md("""
+## Periodic, quasi-periodic, chaotic
+
+A small oscillation along the slow normal mode is periodic (θ2 = √2 θ1 at
+all times); a small generic start is quasi-periodic (two incommensurate
+normal-mode frequencies); problem S is chaotic.
+""")
+code("""
+unit = dpend.Pendulum.point_masses(1, 1, 1, 1, 9.81)
+runs = {"periodic (slow mode)": [0.05, 0.05 * np.sqrt(2), 0, 0],
+        "quasi-periodic": [0.05, 0.0, 0, 0],
+        "chaotic (problem S)": [2.0, 2.5, 0, 0]}
+fig, axes = plt.subplots(1, 3, figsize=(11, 3.4))
+for ax, (name, y0) in zip(axes, runs.items()):
+    r = dpend.simulate(unit, y0, 60.0, dt=0.01)
+    b = broken(r.y)
+    ax.plot(b[0], b[1], lw=0.4)
+    ax.set(title=name, xlabel="θ1 (rad)", ylabel="θ2 (rad)")
+fig.tight_layout()
+""")
+nb = nbf.v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
+nbf.write(nb, sys.argv[1])
