@@ -52,6 +52,11 @@ class OdeResult(dict):
     `t_events`, `y_events`, `nfev`, `njev`, `nlu`, `status`, `message`,
     `success`, and dpend's `energy` (n,), `energy_drift`, `n_accepted`,
     `n_rejected`, `method`, `velocities`.
+
+    Example:
+        >>> sol = dpend.simulate(dpend.Pendulum.point_masses(), [1.0, 0.0, 0.0, 0.0], 1.0, dt=0.5)
+        >>> sol.t.tolist(), sol.success, sol["status"]
+        ([0.0, 0.5, 1.0], True, 0)
     """
 
     def __getattr__(self, name: str):

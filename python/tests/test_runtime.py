@@ -119,3 +119,18 @@ def test_unknown_preset_lists_the_names():
     with pytest.raises(ValueError, match="problem-s"):
         dpend.preset("no-such-preset")
     assert "problem-s" in dpend.presets()
+
+
+def test_every_public_name_is_documented_with_an_example():
+    import inspect
+    missing = []
+    for name in dpend.__all__:
+        obj = getattr(dpend, name)
+        doc = inspect.getdoc(obj) or ""
+        if inspect.isclass(obj) and issubclass(obj, BaseException):
+            ok = len(doc) > 20
+        else:
+            ok = "Example" in doc or ">>>" in doc
+        if not ok:
+            missing.append(name)
+    assert not missing, f"no docstring with an example: {missing}"

@@ -340,8 +340,13 @@ impl PyPendulum {
     }
 }
 
-/// A named scenario: `pendulum`, the start `y0` (θ1, θ2, ω1, ω2),
-/// `t_end` and the output spacing `dt` (s), `name` and `summary`.
+/// A named scenario: `pendulum`, the start `y0` (θ1, θ2, ω1, ω2) and
+/// `y0_canonical` (θ1, θ2, p1, p2), `t_end` and the output spacing `dt`
+/// (s), `name` and `summary`. Made by `dpend.preset(name)`.
+///
+/// Example:
+///     >>> s = dpend.preset("paper-appendix-b-tilted")
+///     >>> sol = dpend.simulate(s.pendulum, s.y0, s.t_end, dt=s.dt)
 #[pyclass(frozen, module = "dpend", name = "Preset", get_all)]
 pub struct PyPreset {
     /// Name.
@@ -399,7 +404,11 @@ pub fn preset(name: &str) -> PyResult<PyPreset> {
     })
 }
 
-/// The names of the presets, in order.
+/// The names of the presets, in order (`dpend.preset(name)` gives one).
+///
+/// Example:
+///     >>> "problem-s" in dpend.presets()
+///     True
 #[pyfunction]
 pub fn presets() -> Vec<&'static str> {
     mp::PRESETS.iter().map(|p| p.name).collect()

@@ -9,7 +9,7 @@
 //! discards its partial result and raises. A panic in the work (a bug: no
 //! input should cause one) becomes a `RuntimeError`, never a crash.
 
-use dpend::ode::interrupt;
+use dpend::ode::{interrupt, OdeError, StepStatus, Stepper};
 use pyo3::exceptions::PyRuntimeError;
 use pyo3::prelude::*;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -101,4 +101,71 @@ where
 #[allow(dead_code)] // the map bindings
 pub fn was_interrupted() -> bool {
     interrupt::requested()
+}
+
+/// A stepper that, every [`POLL`] of stepping, takes the GIL for a moment
+/// to let Python handle signals: a single-threaded run watched this way
+/// needs no thread of its own (the fixed cost of a call stays a few µs),
+/// and stops within a step of Ctrl-C with [`OdeError::Interrupted`], the
+/// Python exception kept in `caught`.
+pub struct Watched<'a, St> {
+    inner: St,
+    count: u32,
+    last: std::time::Instant,
+    caught: &'a std::sync::Mutex<Option<PyErr>>,
+}
+
+impl<'a, St> Watched<'a, St> {
+    /// Watch `inner`; a signal's exception goes to `caught`.
+    pub fn new(inner: St, caught: &'a std::sync::Mutex<Option<PyErr>>) -> Self {
+        Self {
+            inner,
+            count: 0,
+            last: std::time::Instant::now(),
+            caught,
+        }
+    }
+}
+
+impl<St: Stepper<N>, const N: usize> Stepper<N> for Watched<'_, St> {
+    fn t(&self) -> f64 {
+        self.inner.t()
+    }
+    fn y(&self) -> &[f64; N] {
+        self.inner.y()
+    }
+    fn t_prev(&self) -> f64 {
+        self.inner.t_prev()
+    }
+    fn t_end(&self) -> f64 {
+        self.inner.t_end()
+    }
+    fn step(&mut self) -> Result<StepStatus, OdeError> {
+        self.count = self.count.wrapping_add(1);
+        if self.count % 128 == 0 && self.last.elapsed() >= POLL {
+            self.last = std::time::Instant::now();
+            if let Err(e) = Python::attach(|py| py.check_signals()) {
+                if let Ok(mut c) = self.caught.lock() {
+                    *c = Some(e);
+                }
+                return Err(OdeError::Interrupted { t: self.inner.t() });
+            }
+        }
+        self.inner.step()
+    }
+    fn dense(&self, t: f64) -> [f64; N] {
+        self.inner.dense(t)
+    }
+    fn stats(&self) -> dpend::ode::Stats {
+        self.inner.stats()
+    }
+    fn finished(&self) -> bool {
+        self.inner.finished()
+    }
+    fn truncate(&mut self, t: f64) {
+        self.inner.truncate(t)
+    }
+    fn proposed_step(&self) -> Option<f64> {
+        self.inner.proposed_step()
+    }
 }

@@ -3,7 +3,7 @@
 use crate::convert::{columns, finite, state4, vector};
 use crate::error::{ode, value_error};
 use crate::model::PyPendulum;
-use crate::run::interruptible;
+use crate::run::Watched;
 use dpend::ode::{
     dop853, integrate_until, Direction, Dop853, Dopri5, Dopri5Options, Event, Gauss, GaussOrder,
     OdeError, Output, Record, Rk4, RunReport, Stepper,
@@ -12,6 +12,7 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::cell::RefCell;
+use std::sync::Mutex;
 use std::ops::ControlFlow;
 
 /// The integrators by name, SciPy's names accepted as aliases.
@@ -117,7 +118,9 @@ pub fn method(
     }
 }
 
-/// Run `method` on `p` with `output`, `events`, streaming to `sink`.
+/// Run `method` on `p` with `output`, `events`, streaming to `sink`; with
+/// `watch`, the stepper is [`Watched`] (Ctrl-C stops it, the exception
+/// kept there).
 #[allow(clippy::too_many_arguments)]
 pub fn drive<S: dpend::ode::System<4> + Copy>(
     p: S,
@@ -127,27 +130,31 @@ pub fn drive<S: dpend::ode::System<4> + Copy>(
     t_end: f64,
     output: &Output,
     events: &[Event<'_, 4>],
+    watch: Option<&Mutex<Option<PyErr>>>,
     sink: impl FnMut(&Record<4>) -> ControlFlow<()>,
 ) -> Result<RunReport<4>, OdeError> {
     fn go<St: Stepper<4>>(
-        mut s: St,
+        s: St,
         output: &Output,
         events: &[Event<'_, 4>],
+        watch: Option<&Mutex<Option<PyErr>>>,
         sink: impl FnMut(&Record<4>) -> ControlFlow<()>,
     ) -> Result<RunReport<4>, OdeError> {
-        integrate_until(&mut s, output, events, sink)
+        match watch {
+            Some(w) => integrate_until(&mut Watched::new(s, w), output, events, sink),
+            None => {
+                let mut s = s;
+                integrate_until(&mut s, output, events, sink)
+            }
+        }
     }
     match m {
-        Method::Dopri5(o) => go(Dopri5::new(p, t0, y0, t_end, o)?, output, events, sink),
-        Method::Dop853(o) => go(Dop853::new(p, t0, y0, t_end, o)?, output, events, sink),
-        Method::Rk4(h) => go(Rk4::new(p, t0, y0, t_end, h)?, output, events, sink),
-        Method::Gauss(h, k) => go(Gauss::new(p, t0, y0, t_end, h, k)?, output, events, sink),
+        Method::Dopri5(o) => go(Dopri5::new(p, t0, y0, t_end, o)?, output, events, watch, sink),
+        Method::Dop853(o) => go(Dop853::new(p, t0, y0, t_end, o)?, output, events, watch, sink),
+        Method::Rk4(h) => go(Rk4::new(p, t0, y0, t_end, h)?, output, events, watch, sink),
+        Method::Gauss(h, k) => go(Gauss::new(p, t0, y0, t_end, h, k)?, output, events, watch, sink),
     }
 }
-
-/// Steps a run may take inline, without a thread to watch for Ctrl-C
-/// (about 0.3 ms in a release build, 0.1 s in a debug one).
-const INLINE_STEPS: u64 = 2_000;
 
 /// Most samples one call may return (3.2 GB of states).
 pub const MAX_SAMPLES: usize = 100_000_000;
@@ -292,7 +299,8 @@ pub fn simulate<'py>(
         }
     }
 
-    let collect_with = |m: Method, events: &[Event<'_, 4>]| -> Result<Collected, OdeError> {
+    let caught: Mutex<Option<PyErr>> = Mutex::new(None);
+    let collect = |events: &[Event<'_, 4>]| -> Result<Collected, OdeError> {
         let mut c = Collected {
             t: Vec::new(),
             y: Vec::new(),
@@ -306,7 +314,7 @@ pub fn simulate<'py>(
             },
             too_many: false,
         };
-        let report = drive(p, m, t0, y0c, t_end, &output, events, |r| {
+        let report = drive(p, m, t0, y0c, t_end, &output, events, Some(&caught), |r| {
             match r {
                 Record::Sample { t, y } => {
                     if c.t.len() >= MAX_SAMPLES {
@@ -323,41 +331,12 @@ pub fn simulate<'py>(
         c.report = report;
         Ok(c)
     };
-    let collect = |events: &[Event<'_, 4>]| collect_with(m, events);
 
     let c = if user_events.is_empty() {
-        // A short run goes inline (no thread to start: the fixed cost of a
-        // call stays a few µs): fixed-step runs of few steps, or adaptive
-        // ones tried with a small step budget first and, past it, started
-        // again on the interruptible path.
-        let short = match m {
-            Method::Rk4(h) | Method::Gauss(h, _) => span / h <= INLINE_STEPS as f64,
-            Method::Dopri5(_) | Method::Dop853(_) => true,
-        };
-        let inline = if short {
-            let budget = match m {
-                Method::Dopri5(o) if o.max_steps > INLINE_STEPS => Method::Dopri5(Dopri5Options {
-                    max_steps: INLINE_STEPS,
-                    ..o
-                }),
-                Method::Dop853(o) if o.max_steps > INLINE_STEPS => Method::Dop853(Dopri5Options {
-                    max_steps: INLINE_STEPS,
-                    ..o
-                }),
-                other => other,
-            };
-            let over_budget = budget != m;
-            match py.detach(|| collect_with(budget, &[])) {
-                Err(OdeError::TooManySteps { .. }) if over_budget => None,
-                other => Some(other.map_err(|e| ode(py, e))?),
-            }
-        } else {
-            None
-        };
-        match inline {
-            Some(c) => c,
-            None => interruptible(py, || collect(&[]), ode)?,
-        }
+        // Off the GIL, on this thread: the watched stepper takes the GIL
+        // back every 20 ms to let Python see Ctrl-C.
+        let r = py.detach(|| collect(&[]));
+        r.map_err(|e| interrupted(&caught).unwrap_or_else(|| ode(py, e)))?
     } else {
         // Python events: the run holds the GIL (each g is Python code).
         let failure: RefCell<Option<PyErr>> = RefCell::new(None);
@@ -397,7 +376,7 @@ pub fn simulate<'py>(
         if let Some(e) = failure.into_inner() {
             return Err(e);
         }
-        r.map_err(|e| ode(py, e))?
+        r.map_err(|e| interrupted(&caught).unwrap_or_else(|| ode(py, e)))?
     };
     if c.too_many {
         return Err(value_error(format!(
@@ -482,4 +461,9 @@ pub fn simulate<'py>(
     d.set_item("method", m.name())?;
     d.set_item("velocities", velocities)?;
     Ok(d)
+}
+
+/// The exception a [`Watched`] run caught, if any.
+fn interrupted(caught: &Mutex<Option<PyErr>>) -> Option<PyErr> {
+    caught.lock().ok().and_then(|mut c| c.take())
 }
