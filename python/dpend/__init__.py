@@ -24,10 +24,20 @@ from __future__ import annotations
 
 from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
+from ._native import Drives, Friction, JointFriction, PivotMotion, TorqueDrive, simulate_friction
+from ._native import Scenario, load_scenario
 
 __version__: str = _native.__version__
 
 __all__ = [
+    "Drives",
+    "Friction",
+    "JointFriction",
+    "PivotMotion",
+    "Scenario",
+    "TorqueDrive",
+    "load_scenario",
+    "simulate_friction",
     "IntegrationError",
     "OdeResult",
     "Pendulum",

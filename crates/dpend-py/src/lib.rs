@@ -7,8 +7,10 @@
 
 mod convert;
 mod error;
+mod hybrid;
 mod model;
 mod run;
+mod scenario;
 mod simulate;
 
 use pyo3::prelude::*;
@@ -24,5 +26,13 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::preset, m)?)?;
     m.add_function(wrap_pyfunction!(model::presets, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_class::<hybrid::PyJointFriction>()?;
+    m.add_class::<hybrid::PyFriction>()?;
+    m.add_class::<hybrid::PyTorqueDrive>()?;
+    m.add_class::<hybrid::PyPivotMotion>()?;
+    m.add_class::<hybrid::PyDrives>()?;
+    m.add_function(wrap_pyfunction!(hybrid::simulate_friction, m)?)?;
+    m.add_class::<scenario::PyScenario>()?;
+    m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     Ok(())
 }
