@@ -376,5 +376,26 @@ def test_reprs_equality_and_pickling():
     d = dpend.Drives(elbow="step:1,0,0.5")
     assert d.elbow.torque(0.5) == 0.0 and d.elbow.torque(1.0) == 0.5 and d.pivot.kind == "fixed"
     assert "TorqueDrive.step" in repr(d)
+    tab = dpend.TorqueDrive.table([0.0, 0.1, 0.7], [1.0, -1.0 / 3.0, 2.0])
+    for obj in (d, tab, m, dpend.TorqueDrive.none(), dpend.PivotMotion.fixed(),
+                dpend.Drives("sine:8,0.05,0.3", tab, "horizontal:0.02,50")):
+        assert pickle.loads(pickle.dumps(obj)) == obj, obj
     for obj in (dpend.simulate_friction, dpend.Friction, dpend.TorqueDrive.sine, dpend.JointFriction):
         assert obj.__doc__ and len(obj.__doc__) > 60
+
+
+def test_ctrl_c_stops_a_long_run():
+    import _thread
+    import threading
+    import time
+
+    p = dpend.Pendulum.rods()
+    s = dpend.Scenario.from_preset("paper-stiction-fast")
+    threading.Timer(0.3, _thread.interrupt_main).start()
+    t = time.perf_counter()
+    with pytest.raises(KeyboardInterrupt):
+        dpend.simulate_friction(p, [0, 0, 0, 0], 1e7, friction=s.friction, drives=s.drives, dt=1.0)
+    assert time.perf_counter() - t < 3.0
+    # The next run is not affected.
+    r = dpend.simulate_friction(p, [0, 0, 0, 0], 1.0, friction=s.friction, drives=s.drives, dt=0.1)
+    assert r.success and r.t[-1] == 1.0

@@ -41,7 +41,7 @@ fn drive_error(e: DriveError) -> PyErr {
 ///
 /// Example:
 ///     >>> dpend.JointFriction(damping=0.05, kinetic=1.4, breakaway=2.0)
-///     JointFriction(damping=0.05, kinetic=1.4, breakaway=2.0)
+///     JointFriction(damping=0.05, kinetic=1.4, breakaway=2)
 #[pyclass(frozen, module = "dpend", name = "JointFriction", eq)]
 #[derive(Clone, Copy, PartialEq)]
 pub struct PyJointFriction {
@@ -383,6 +383,45 @@ impl PyTorqueDrive {
             TorqueDrive::Table(t) => format!("<TorqueDrive.table: {} points>", t.times().len()),
         }
     }
+    /// Pickling: rebuilt by the same constructor.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = slf.py();
+        let cls = slf.get_type();
+        let (f, args) = match &slf.get().inner {
+            TorqueDrive::None => ("none", ().into_pyobject(py)?.into_any()),
+            TorqueDrive::Constant(c) => ("constant", (*c,).into_pyobject(py)?.into_any()),
+            TorqueDrive::Sine {
+                amplitude,
+                frequency,
+                phase,
+            } => (
+                "sine",
+                (*amplitude, *frequency, *phase)
+                    .into_pyobject(py)?
+                    .into_any(),
+            ),
+            TorqueDrive::Step {
+                time,
+                before,
+                after,
+            } => (
+                "step",
+                (*time, *before, *after).into_pyobject(py)?.into_any(),
+            ),
+            TorqueDrive::Table(t) => {
+                // A table's value at each of its times is that point's value.
+                let ts = t.times().to_vec();
+                let vs: Vec<f64> = ts.iter().map(|&x| t.value(x)).collect();
+                (
+                    "table",
+                    (PyArray1::from_vec(py, ts), PyArray1::from_vec(py, vs))
+                        .into_pyobject(py)?
+                        .into_any(),
+                )
+            }
+        };
+        Ok((cls.getattr(f)?, args))
+    }
 }
 
 fn torque_drive(joint: Joint, obj: Option<&Bound<'_, PyAny>>) -> PyResult<TorqueDrive> {
@@ -503,6 +542,16 @@ impl PyPivotMotion {
             ),
         }
     }
+    /// Pickling: rebuilt by the same constructor.
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = slf.py();
+        let m = slf.get();
+        let args = match m.inner {
+            PivotMotion::Fixed => ().into_pyobject(py)?.into_any(),
+            _ => (m.amplitude(), m.frequency()).into_pyobject(py)?.into_any(),
+        };
+        Ok((slf.get_type().getattr(m.kind())?, args))
+    }
 }
 
 /// All drives of a run: torques at the `shoulder` and the `elbow` (each a
@@ -582,6 +631,19 @@ impl PyDrives {
             self.elbow().__repr__(),
             self.pivot().__repr__()
         )
+    }
+    /// Pickling: rebuilt by the same constructor.
+    fn __reduce__<'py>(
+        slf: &Bound<'py, Self>,
+    ) -> PyResult<(
+        Bound<'py, PyAny>,
+        (PyTorqueDrive, PyTorqueDrive, PyPivotMotion),
+    )> {
+        let d = slf.get();
+        Ok((
+            slf.get_type().into_any(),
+            (d.shoulder(), d.elbow(), d.pivot()),
+        ))
     }
 }
 
@@ -965,7 +1027,8 @@ pub fn hybrid_model(p: &Pendulum, f: Friction, d: Drives) -> PyResult<HybridPend
 ///     ...                    elbow=dpend.JointFriction(0.02, 0.3, 0.5))
 ///     >>> d = dpend.Drives(shoulder=dpend.TorqueDrive.sine(8.0, 0.05))
 ///     >>> r = dpend.simulate_friction(p, [0, 0, 0, 0], 40.0, friction=f, drives=d, dt=0.01)
-///     >>> r.n_switches, r.mode.shape
+///     >>> r.n_switches, r.mode.shape     # the preset paper-stiction-slow
+///     ((21, 39), (2, 4001))
 #[pyfunction]
 #[pyo3(signature = (pendulum, y0, t_end, *, friction=None, drives=None, method="dopri5",
     rtol=None, atol=None, t_eval=None, dt=None, velocities=true, sensors=false, h_max=None,
