@@ -168,6 +168,35 @@ def test_the_example_runs_as_the_cli_runs_it(cli, tmp_path):
     assert s.warnings == []
 
 
+FREE = [
+    ("momenta, gauss6", '[model]\nkind = "rods"\nm2 = 0.7\n[initial]\ntheta1 = 1.0\ntheta2 = -0.5\np1 = 0.2\np2 = 0.1\n'
+     '[solver]\nmethod = "gauss6"\nstep = 0.005\nt_end = 4.0\ndt = 0.02\n'),
+    ("degrees, rk4", '[initial]\ntheta1 = 120\ntheta2 = 10\nomega2 = 30\ndegrees = true\n'
+     '[solver]\nmethod = "rk4"\nstep = 0.002\nt_end = 3.0\n'),
+    ("dop853, rigid", '[model]\nkind = "rigid"\nc1 = 0.4\ni1 = 0.05\ni2 = 0.02\n[initial]\ntheta1 = 2.0\ntheta2 = 2.5\n'
+     '[solver]\nmethod = "dop853"\nrtol = 1e-12\natol = 1e-12\nh_max = 0.05\nt_end = 5.0\n'),
+]
+
+
+@pytest.mark.parametrize("what,text", FREE, ids=[f[0] for f in FREE])
+def test_free_scenarios_run_as_the_cli_runs_them(cli, tmp_path, what, text):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(text)
+    out = tmp_path / "out.csv"
+    r = run_cli(cli, cfg, out, tmp_path)
+    assert r.returncode == 0, r.stderr
+    c = read_csv(out)
+    s = dpend.load_scenario(cfg)
+    sol, can = s.simulate(), s.simulate(velocities=False)
+    compare(sol.t, c["t"], 1e-12)
+    for k, name in enumerate(["theta1", "theta2", "omega1", "omega2"]):
+        compare(sol.y[k], c[name], 1e-12)
+    compare(can.y[2], c["p1"], 1e-12)
+    compare(can.y[3], c["p2"], 1e-12)
+    compare(sol.energy, c["energy"], 1e-12)
+    assert sol.method == s.method
+
+
 def test_a_friction_scenario_with_a_torque_table_runs_as_the_cli_runs_it(cli, tmp_path):
     table = tmp_path / "torque.csv"
     table.write_text("t,torque\n0,0\n1,0.8\n2.5,-0.6\n4,0\n")
