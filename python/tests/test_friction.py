@@ -254,20 +254,29 @@ def test_sensors_canonical_output_and_tables():
     np.testing.assert_allclose(tab.torque([0.5, 2.0, 9.0]), [2.0, 0.0, -4.0])
     d = dpend.Drives(shoulder=tab)
     y0 = [0.3, 0.2, 0.0, 0.0]
-    rv = dpend.simulate_friction(p, y0, 4.0, friction=fr, drives=d, dt=0.01, sensors=True)
-    rc = dpend.simulate_friction(p, p.to_canonical(y0), 4.0, friction=fr, drives=d, dt=0.01, velocities=False)
+    rv = dpend.simulate_friction(p, y0, 4.0, friction=fr, drives=d, dt=0.001, sensors=True)
+    rc = dpend.simulate_friction(p, p.to_canonical(y0), 4.0, friction=fr, drives=d, dt=0.001, velocities=False)
     assert not rc.velocities and rv.velocities
     np.testing.assert_allclose(p.to_velocities(rc.y), rv.y, rtol=0, atol=1e-12)
     np.testing.assert_allclose(rv.drive_torque[0], tab.torque(rv.t), atol=1e-14)
-    # The sensors: α are the derivatives of ω (by central differences
-    # here, away from switches); the split adds up to the friction torque.
+    # The torque split adds up to the friction torque.
     np.testing.assert_allclose(rv.kinetic_torque + rv.constraint_torque, rv.friction_torque, atol=1e-13)
     assert np.all(rv.constraint_torque[rv.mode != 0] == 0)
     assert np.all(rv.kinetic_torque[rv.mode == 0] == 0)
-    # Static, both stuck: the pivot carries the weight.
+    # α are the derivatives of ω: central differences here, away from the
+    # switches and the table's corners (where α jumps).
+    jumps = np.concatenate([rv.switches.t, tab.breakpoints])
+    away = np.min(np.abs(rv.t[:, None] - jumps[None, :]), axis=1) > 0.003
+    away[[0, -1]] = False
+    fd = np.gradient(rv.y[2:], rv.t, axis=1)
+    assert away.sum() > 3000
+    np.testing.assert_allclose(rv.alpha[:, away], fd[:, away], rtol=0, atol=1e-4 * np.max(np.abs(rv.alpha)))
+    # Both stuck, at rest: the pivot carries the weight, straight up.
     stuck = np.all(rv.mode == 0, axis=0)
-    if stuck.any():
-        np.testing.assert_allclose(rv.pivot_force[1, stuck], 2 * G, rtol=1e-12)
+    assert stuck.sum() > 100
+    np.testing.assert_allclose(rv.pivot_force[1, stuck], 2 * G, rtol=1e-12)
+    np.testing.assert_allclose(rv.pivot_force[0, stuck], 0, atol=1e-12)
+    np.testing.assert_allclose(rv.elbow_force[1, stuck], G, rtol=1e-12)
     assert rv.mode_names == {1: "slip+", -1: "slip-", 0: "stick"}
     assert rv.mode.dtype == np.int8 and rv.switches.joint.dtype == np.int8
 
