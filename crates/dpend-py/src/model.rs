@@ -123,7 +123,7 @@ impl PyPendulum {
         })
     }
 
-    /// `"point-masses"`, `"rods"` or `"rigid"`.
+    /// `"point-mass"`, `"rods"` or `"rigid"`.
     #[getter]
     fn kind(&self) -> &'static str {
         self.inner.kind().name()
