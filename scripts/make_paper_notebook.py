@@ -109,5 +109,31 @@ for ax, (name, y0) in zip(axes, runs.items()):
     ax.set(title=name, xlabel="θ1 (rad)", ylabel="θ2 (rad)")
 fig.tight_layout()
 """)
+
+md("""
+## Stick–slip: a driven pendulum with stiction on both joints
+
+Our version of the paper's Figure 6: two uniform rods hanging at rest, Coulomb
+friction with a higher breakaway torque on both joints, a slow sine torque at
+the shoulder. The joints lock and unlock; the energy ledger closes (the
+energy put in by the drive equals the energy gained plus the energy
+dissipated by friction).
+""")
+code("""
+sc = dpend.Scenario.from_preset("paper-stiction-slow")
+fr = sc.simulate()
+fig, (a, b, c) = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+a.plot(fr.t, fr.y[0], label="θ1"); a.plot(fr.t, fr.y[1], label="θ2")
+a.set(ylabel="angle (rad)"); a.legend(ncol=2, fontsize=8)
+for j, name in enumerate(["shoulder", "elbow"]):
+    stuck = fr.mode[j] == 0
+    b.fill_between(fr.t, j + 0.1, j + 0.9, where=stuck, step="post", alpha=0.6, label=f"{name} stuck")
+b.set(yticks=[0.5, 1.5], yticklabels=["shoulder", "elbow"], ylabel="locked")
+c.plot(fr.t, fr.drive_torque[0], label="drive torque, shoulder")
+c.plot(fr.t, fr.friction_torque[0], label="friction torque, shoulder", lw=0.8)
+c.plot(fr.t, fr.friction_torque[1], label="friction torque, elbow", lw=0.8)
+c.set(xlabel="t (s)", ylabel="torque (N m)"); c.legend(fontsize=8)
+print(f"{fr.n_switches} mode switches (shoulder, elbow); energy ledger closes to {fr.energy_balance_drift:.1e}")
+""")
 nb = nbf.v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
 nbf.write(nb, sys.argv[1])
