@@ -5,6 +5,7 @@
 //! exceptions. The public Python API is `python/dpend/__init__.py`, which
 //! re-exports what is here (and adds `OdeResult` and `dpend.dask`).
 
+mod analysis;
 mod convert;
 mod error;
 mod model;
@@ -24,5 +25,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::preset, m)?)?;
     m.add_function(wrap_pyfunction!(model::presets, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    analysis::register(m)?;
     Ok(())
 }
