@@ -24,10 +24,50 @@ from __future__ import annotations
 
 from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
+from ._analysis import (
+    EQUILIBRIA,
+    Classification,
+    Linearization,
+    LinearizationError,
+    LyapunovResult,
+    PoincareMap,
+    PoincareResult,
+    PowerSpectrum,
+    classify,
+    energy_seed,
+    jacobian,
+    linearization_error,
+    linearize,
+    linearize_all,
+    linerr,
+    lyapunov,
+    poincare,
+    poincare_map,
+    power_spectrum,
+)
 
 __version__: str = _native.__version__
 
 __all__ = [
+    "Classification",
+    "EQUILIBRIA",
+    "Linearization",
+    "LinearizationError",
+    "LyapunovResult",
+    "PoincareMap",
+    "PoincareResult",
+    "PowerSpectrum",
+    "classify",
+    "energy_seed",
+    "jacobian",
+    "linearization_error",
+    "linearize",
+    "linearize_all",
+    "linerr",
+    "lyapunov",
+    "poincare",
+    "poincare_map",
+    "power_spectrum",
     "IntegrationError",
     "OdeResult",
     "Pendulum",
