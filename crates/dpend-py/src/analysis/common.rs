@@ -233,3 +233,27 @@ pub fn put_stats(d: &Bound<'_, pyo3::types::PyDict>, s: dpend::ode::Stats) -> Py
     d.set_item("n_rejected", s.n_reject)?;
     Ok(())
 }
+
+/// [`crate::error::analysis`], with the crate's option names that differ
+/// from the Python parameters renamed (`renames`: crate name, parameter).
+pub fn analysis_as(
+    py: Python<'_>,
+    e: dpend::analysis::AnalysisError,
+    renames: &[(&str, &str)],
+) -> PyErr {
+    use dpend::analysis::AnalysisError;
+    match e {
+        AnalysisError::InvalidOption {
+            field,
+            value,
+            allowed,
+        } => {
+            let name = renames
+                .iter()
+                .find(|(f, _)| *f == field)
+                .map_or(field, |(_, to)| *to);
+            value_error(format!("invalid `{name}` = {value}: {allowed}"))
+        }
+        other => crate::error::analysis(py, other),
+    }
+}

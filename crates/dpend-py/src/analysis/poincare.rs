@@ -1,6 +1,8 @@
 //! `dpend.poincare`, `dpend.poincare_map`, `dpend.energy_seed`.
 
-use super::common::{check_size, direction_name, integrator, out_state, section, start};
+use super::common::{
+    analysis_as, check_size, direction_name, integrator, out_state, section, start,
+};
 use crate::convert::{as_array, columns, finite};
 use crate::error::{analysis, value_error};
 use crate::model::PyPendulum;
@@ -325,7 +327,7 @@ pub fn poincare_map<'py>(
     let m = interruptible(
         py,
         || fixed_energy_map(&p.inner, &sec, energy, &list, &run),
-        analysis,
+        |py, e| analysis_as(py, e, &[("coord", "section")]),
     )?;
 
     let d = PyDict::new(py);
@@ -401,6 +403,7 @@ pub fn energy_seed<'py>(
     velocities: bool,
 ) -> PyResult<Option<Bound<'py, PyArray1<f64>>>> {
     let sec = self::section(section, value, direction, true, None, true)?;
-    let y = seed_of(&pendulum.inner, &sec, energy, angle, omega).map_err(|e| analysis(py, e))?;
+    let y = seed_of(&pendulum.inner, &sec, energy, angle, omega)
+        .map_err(|e| analysis_as(py, e, &[("coord", "section"), ("theta", "angle")]))?;
     Ok(y.map(|y| PyArray1::from_slice(py, &out_state(pendulum, &y, velocities))))
 }
