@@ -319,7 +319,7 @@ def test_separation_series(unit):
     (dict(transient=-1.0), "transient"),
     (dict(t_end=5.0), "t_end"),  # not beyond the 10 s transient
     (dict(t_end=float("inf")), "t_end"),
-    (dict(t_end=15.0, tau=2.0, segments=10), "duration"),
+    (dict(t_end=15.0, tau=2.0, segments=10), "t_end − transient"),
     (dict(direction=[0, 0, 0, 0]), "direction"),
     (dict(direction=[1, 0, 0]), "direction"),
     (dict(method="gauss6"), "method"),

@@ -1,8 +1,7 @@
 //! `dpend.classify` and `dpend.power_spectrum`.
 
-use super::common::{integrator, section, start};
+use super::common::{analysis_as, integrator, section, start};
 use crate::convert::{finite, vector};
-use crate::error::{analysis, value_error};
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::analysis::classify::{classify as classify_orbit, ClassifyOptions};
@@ -85,16 +84,11 @@ pub fn classify<'py>(
         lyapunov_threshold,
     };
     // The crate names the orbit's length `duration`; here it is `t_end`.
-    let c =
-        interruptible(py, move || classify_orbit(&p.inner, y, &opts), analysis).map_err(|e| {
-            let msg = e.to_string();
-            if e.is_instance_of::<pyo3::exceptions::PyValueError>(py) && msg.contains("`duration`")
-            {
-                value_error(msg.replace("option `duration`", "`t_end`"))
-            } else {
-                e
-            }
-        })?;
+    let c = interruptible(
+        py,
+        move || classify_orbit(&p.inner, y, &opts),
+        |py, e| analysis_as(py, e, &[("duration", "t_end")]),
+    )?;
     let e = &c.evidence;
     let d = PyDict::new(py);
     d.set_item("motion", c.motion.name())?;
@@ -165,11 +159,7 @@ pub fn power_spectrum<'py>(
                 (s, pk, c)
             })
         },
-        |py, e| {
-            let msg = e.to_string().replace("option `samples`", "`x`");
-            let _ = py;
-            value_error(msg)
-        },
+        |py, e| analysis_as(py, e, &[("samples", "x")]),
     )?;
     let d = PyDict::new(py);
     d.set_item("total", s.total())?;

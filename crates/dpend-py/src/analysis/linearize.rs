@@ -1,6 +1,6 @@
 //! `dpend.linearize`, `dpend.jacobian`, `dpend.linearization_error`.
 
-use super::common::{check_size, matrix};
+use super::common::{analysis_as, check_size, matrix};
 use crate::convert::{as_array, state4};
 use crate::error::{analysis, value_error};
 use crate::model::PyPendulum;
@@ -313,14 +313,11 @@ pub fn linearization_error<'py>(
         )?;
     }
     let p = pendulum.inner;
-    let series = interruptible(py, move || linerr(&p, &defl, &opts), analysis).map_err(|e| {
-        let msg = e.to_string();
-        if msg.contains("option `deflect`") {
-            value_error(msg.replace("option `deflect`", "`deflections`"))
-        } else {
-            e
-        }
-    })?;
+    let series = interruptible(
+        py,
+        move || linerr(&p, &defl, &opts),
+        |py, e| analysis_as(py, e, &[("deflect", "deflections")]),
+    )?;
     let nd = series.len();
     let n = series[0].t.len();
     if series.iter().any(|s| s.t.len() != n) {

@@ -1,9 +1,9 @@
 //! `dpend.lyapunov`: Benettin's largest exponent, the paper's separation
 //! fit, the whole spectrum.
 
-use super::common::{check_size, integrator, out_state, put_stats, start};
+use super::common::{analysis_as, check_size, integrator, out_state, put_stats, start};
 use crate::convert::{columns, vector};
-use crate::error::{analysis, value_error};
+use crate::error::value_error;
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::analysis::lyapunov::{
@@ -24,6 +24,11 @@ fn not_for(names: &[(&str, bool)], estimator: &str) -> PyResult<()> {
         }
     }
     Ok(())
+}
+
+/// The crate's errors, its averaging time `duration` named as here.
+fn averaged(py: Python<'_>, e: dpend::analysis::AnalysisError) -> PyErr {
+    analysis_as(py, e, &[("duration", "t_end − transient")])
 }
 
 /// The averaging time `t_end − transient`, or `default`.
@@ -196,7 +201,7 @@ pub fn lyapunov<'py>(
             };
             intervals_held(opts.duration, opts.tau, 48.0)?;
             let o = opts.clone();
-            let r = interruptible(py, move || largest_exponent(&p.inner, 0.0, y, &o), analysis)?;
+            let r = interruptible(py, move || largest_exponent(&p.inner, 0.0, y, &o), averaged)?;
             d.set_item("exponent", r.exponent)?;
             d.set_item("uncertainty", r.uncertainty)?;
             let (t, h): (Vec<f64>, Vec<f64>) = r.history.iter().copied().unzip();
@@ -264,7 +269,11 @@ pub fn lyapunov<'py>(
                 check_size(opts.duration / opts.dt + 1.0, 112.0, "`t_end` / `dt`")?;
             }
             let o = opts.clone();
-            let r = interruptible(py, move || separation(&p.inner, 0.0, y, &o), analysis)?;
+            let r = interruptible(
+                py,
+                move || separation(&p.inner, 0.0, y, &o),
+                |py, e| analysis_as(py, e, &[("duration", "t_end")]),
+            )?;
             let f = r.fit;
             d.set_item("slope", f.slope)?;
             d.set_item("stderr", f.stderr)?;
@@ -302,7 +311,7 @@ pub fn lyapunov<'py>(
                 parallel: parallel.unwrap_or(def.parallel),
             };
             intervals_held(opts.duration, opts.tau, 120.0)?;
-            let r = interruptible(py, move || spectrum(&p.inner, 0.0, y, &opts), analysis)?;
+            let r = interruptible(py, move || spectrum(&p.inner, 0.0, y, &opts), averaged)?;
             d.set_item("exponents", PyArray1::from_slice(py, &r.exponents))?;
             d.set_item("uncertainty", PyArray1::from_slice(py, &r.uncertainty))?;
             d.set_item("sum", r.sum)?;
