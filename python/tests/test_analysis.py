@@ -167,6 +167,8 @@ def test_poincare_map_first_crossing_matches_scipy(unit):
     (dict(projection=("theta1",)), "projection"),
     (dict(projection="theta1,q"), "projection"),
     (dict(max_crossings=0), "max_crossings"),
+    (dict(max_crossings=-3), "max_crossings"),
+    (dict(max_steps=-1), "max_steps"),
     (dict(method="rk4"), "method"),
     (dict(method="euler"), "method"),
     (dict(rtol=2.0), "rtol"),
@@ -204,6 +206,8 @@ def test_poincare_map_bad_arguments(unit):
         (dict(section="omega1"), "section"),
         (dict(direction="both"), "direction"),
         (dict(max_crossings=0), "max_crossings"),
+        (dict(max_crossings=-1), "max_crossings"),
+        (dict(seed_angle=(-1, 1, -2)), "seed_angle"),
         (dict(t_end=-1.0), "t_end"),
     ]
     for kwargs, name in bad:
@@ -316,6 +320,8 @@ def test_separation_series(unit):
     (dict(tau=-1.0), "tau"),
     (dict(tau=float("nan")), "tau"),
     (dict(segments=1), "segments"),
+    (dict(segments=-4), "segments"),
+    (dict(estimator="spectrum", max_steps=-1), "max_steps"),
     (dict(transient=-1.0), "transient"),
     (dict(t_end=5.0), "t_end"),  # not beyond the 10 s transient
     (dict(t_end=float("inf")), "t_end"),
@@ -416,6 +422,10 @@ def test_power_spectrum_against_numpy():
         dpend.power_spectrum(np.zeros((4, 8)), dt)
     with pytest.raises(ValueError, match="`dt`"):
         dpend.power_spectrum(x, 0.0)
+    with pytest.raises(ValueError, match="`peaks`"):
+        dpend.power_spectrum(x, dt, peaks=-1)
+    with pytest.raises(ValueError, match="`lines`"):
+        dpend.power_spectrum(x, dt, lines=0)
 
 
 # --- linearization ----------------------------------------------------------
@@ -584,6 +594,11 @@ def test_linearization_bad_arguments(unit):
 
 
 def test_results_are_dicts_with_attributes_and_docs(unit):
+    import pickle
+
+    p = dpend.poincare(unit, S0, 10.0)
+    q = pickle.loads(pickle.dumps(p))
+    assert type(q) is dpend.PoincareResult and np.array_equal(q.points, p.points)
     r = dpend.linearize(unit)
     assert isinstance(r, dict) and r["A"] is r.A and "A" in dir(r)
     with pytest.raises(AttributeError):

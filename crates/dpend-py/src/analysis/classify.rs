@@ -1,6 +1,6 @@
 //! `dpend.classify` and `dpend.power_spectrum`.
 
-use super::common::{analysis_as, integrator, section, start};
+use super::common::{analysis_as, count, integrator, section, start};
 use crate::convert::{finite, vector};
 use crate::model::PyPendulum;
 use crate::run::interruptible;
@@ -71,7 +71,7 @@ pub fn classify<'py>(
     rtol: Option<f64>,
     atol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i64,
     velocities: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = *pendulum;
@@ -145,11 +145,13 @@ pub fn power_spectrum<'py>(
     py: Python<'py>,
     x: &Bound<'py, PyAny>,
     dt: f64,
-    peaks: usize,
-    lines: usize,
+    peaks: i64,
+    lines: i64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let x = vector(py, x, "x")?;
     finite("dt", dt)?;
+    let peaks = count("peaks", peaks)?;
+    let lines = count("lines", lines)?;
     let (s, pk, conc) = interruptible(
         py,
         move || {

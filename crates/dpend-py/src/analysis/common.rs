@@ -21,7 +21,7 @@ pub fn integrator(
     rtol: Option<f64>,
     atol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i64,
     default_tol: f64,
 ) -> PyResult<Integrator> {
     let method = match method {
@@ -46,9 +46,7 @@ pub fn integrator(
             )));
         }
     }
-    if max_steps == 0 {
-        return Err(value_error("invalid `max_steps` = 0: must be >= 1"));
-    }
+    let max_steps = count("max_steps", max_steps)? as u64;
     let i = Integrator {
         method,
         rtol: rtol.unwrap_or(default_tol),
@@ -58,6 +56,16 @@ pub fn integrator(
     };
     i.check().map_err(|e| value_error(e.to_string()))?;
     Ok(i)
+}
+
+/// A count given as a Python int: at least 1 (a negative int is a
+/// ValueError here, not the OverflowError of an unsigned argument).
+pub fn count(name: &str, v: i64) -> PyResult<usize> {
+    if v >= 1 {
+        Ok(v as usize)
+    } else {
+        Err(value_error(format!("invalid `{name}` = {v}: must be >= 1")))
+    }
 }
 
 /// The canonical start from `y0`: `(θ1, θ2, ω1, ω2)` when `velocities`,

@@ -137,10 +137,10 @@ pub fn lyapunov<'py>(
     rtol: Option<f64>,
     atol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i64,
     transient: Option<f64>,
     tau: Option<f64>,
-    segments: Option<usize>,
+    segments: Option<i64>,
     d0: Option<f64>,
     direction: Option<&Bound<'py, PyAny>>,
     dt: Option<f64>,
@@ -166,6 +166,15 @@ pub fn lyapunov<'py>(
             )));
         }
     }
+    let segments = match segments {
+        Some(k) if k < 2 => {
+            return Err(value_error(format!(
+                "invalid `segments` = {k}: must be >= 2 (the uncertainty needs two blocks)"
+            )))
+        }
+        Some(k) => Some(k as usize),
+        None => None,
+    };
     let dir = match direction {
         Some(o) => Some(vector(py, o, "direction")?),
         None => None,

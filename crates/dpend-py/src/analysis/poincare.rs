@@ -1,7 +1,7 @@
 //! `dpend.poincare`, `dpend.poincare_map`, `dpend.energy_seed`.
 
 use super::common::{
-    analysis_as, check_size, direction_name, integrator, out_state, section, start,
+    analysis_as, check_size, count, direction_name, integrator, out_state, section, start,
 };
 use crate::convert::{as_array, columns, finite};
 use crate::error::{analysis, value_error};
@@ -123,12 +123,12 @@ pub fn poincare<'py>(
     modulo: bool,
     projection: Option<&Bound<'py, PyAny>>,
     wrap: bool,
-    max_crossings: Option<usize>,
+    max_crossings: Option<i64>,
     method: &str,
     rtol: Option<f64>,
     atol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i64,
     velocities: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = *pendulum;
@@ -136,8 +136,11 @@ pub fn poincare<'py>(
     positive_time("t_end", t_end)?;
     let sec = self::section(section, value, direction, modulo, projection, wrap)?;
     let solver = integrator(method, rtol, atol, h_max, max_steps, 1e-11)?;
+    let max_crossings = match max_crossings {
+        Some(n) => Some(count("max_crossings", n)?),
+        None => None,
+    };
     let limit = match max_crossings {
-        Some(0) => return Err(value_error("invalid `max_crossings` = 0: must be >= 1")),
         Some(n) if n > MAX_CROSSINGS => {
             return Err(value_error(format!(
                 "invalid `max_crossings` = {n}: at most {MAX_CROSSINGS} crossings per call"
@@ -181,11 +184,11 @@ pub fn poincare<'py>(
 fn axis(
     obj: Option<&Bound<'_, PyAny>>,
     name: &str,
-    default: (f64, f64, usize),
+    default: (f64, f64, i64),
 ) -> PyResult<([f64; 2], usize)> {
     let (a, b, n) = match obj {
         None => default,
-        Some(o) => o.extract::<(f64, f64, usize)>().map_err(|_| {
+        Some(o) => o.extract::<(f64, f64, i64)>().map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(format!(
                 "`{name}` must be (from, to, n): two numbers and a count >= 1"
             ))
@@ -196,12 +199,12 @@ fn axis(
             "invalid `{name}` = ({a}, {b}, {n}): the bounds must be finite"
         )));
     }
-    if n == 0 || n > 4096 {
+    if !(1..=4096).contains(&n) {
         return Err(value_error(format!(
             "invalid `{name}` = ({a}, {b}, {n}): the count must be in 1..=4096"
         )));
     }
-    Ok(([a, b], n))
+    Ok(([a, b], n as usize))
 }
 
 /// A fixed-energy Poincaré map: many orbits of one energy, seeded on the
@@ -259,7 +262,7 @@ pub fn poincare_map<'py>(
     seed_omega: Option<&Bound<'py, PyAny>>,
     seeds: Option<&Bound<'py, PyAny>>,
     t_end: f64,
-    max_crossings: usize,
+    max_crossings: i64,
     section: &str,
     value: Option<f64>,
     direction: &str,
@@ -270,15 +273,13 @@ pub fn poincare_map<'py>(
     rtol: Option<f64>,
     atol: Option<f64>,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i64,
     velocities: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = *pendulum;
     finite("energy", energy)?;
     positive_time("t_end", t_end)?;
-    if max_crossings == 0 {
-        return Err(value_error("invalid `max_crossings` = 0: must be >= 1"));
-    }
+    let max_crossings = count("max_crossings", max_crossings)?;
     let sec = self::section(section, value, direction, modulo, projection, wrap)?;
     let solver = integrator(method, rtol, atol, h_max, max_steps, 1e-11)?;
     let list: Vec<[f64; 2]> = match seeds {
