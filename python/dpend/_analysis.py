@@ -139,7 +139,8 @@ class Linearization(_Result):
     `kind`, `omega`, `growth_rate`, `shape`, `eigenvalues`,
     `eigenvectors`), `stability`, `unstable_directions`,
     `controllability` (None, or a dict `rank`, `controllable`,
-    `singular_values`, `condition`), `about`, `state`, `inputs`.
+    `singular_values`, `condition`, `matrix` (4, 4m) = [B, AB, A²B, A³B]),
+    `about`, `state`, `inputs`.
     """
 
 

@@ -524,6 +524,7 @@ def test_inputs_and_controllability(unit, about, input_, cols):
     assert np.array_equal(lin.D, np.zeros((4, len(cols))))
     K = np.hstack([np.linalg.matrix_power(lin.A, k) @ lin.B for k in range(4)])
     c = lin.controllability
+    assert c["matrix"].shape == (4, 4 * len(cols)) and np.allclose(c["matrix"], K, rtol=1e-12, atol=1e-12)
     assert c["rank"] == np.linalg.matrix_rank(K) == 4 and c["controllable"]
     assert np.allclose(c["singular_values"], np.linalg.svd(K, compute_uv=False), rtol=1e-9)
     assert c["condition"] == pytest.approx(np.linalg.cond(K), rel=1e-6)

@@ -425,13 +425,20 @@ pub struct Controllability {
     pub condition: f64,
 }
 
-/// The controllability of `(a, b)` (`b` with `n >= 1` columns); `None` for
-/// no inputs.
-pub fn controllability(a: &Mat4, b: &[Vec<f64>; 4]) -> Option<Controllability> {
+/// The controllability matrix `[B, A B, A² B, A³ B]` of `(a, b)`: 4 rows
+/// of `4 n` entries for `b` with `n` columns (empty rows for none).
+///
+/// ```
+/// use dpend_analysis::linearize::controllability_matrix;
+/// // A double integrator per axis, a force on the first: [B, AB, 0, 0].
+/// let a = [[0.0, 0.0, 1.0, 0.0], [0.0, 0.0, 0.0, 1.0], [0.0; 4], [0.0; 4]];
+/// let b = [vec![0.0], vec![0.0], vec![1.0], vec![0.0]];
+/// let k = controllability_matrix(&a, &b);
+/// assert_eq!(k[0], [0.0, 1.0, 0.0, 0.0]);
+/// assert_eq!(k[2], [1.0, 0.0, 0.0, 0.0]);
+/// ```
+pub fn controllability_matrix(a: &Mat4, b: &[Vec<f64>; 4]) -> [Vec<f64>; 4] {
     let m = b[0].len();
-    if m == 0 {
-        return None;
-    }
     let mut rows: [Vec<f64>; 4] = Default::default();
     let mut block = b.clone();
     for _ in 0..4 {
@@ -446,6 +453,17 @@ pub fn controllability(a: &Mat4, b: &[Vec<f64>; 4]) -> Option<Controllability> {
         }
         block = next;
     }
+    rows
+}
+
+/// The controllability of `(a, b)` (`b` with `n >= 1` columns); `None` for
+/// no inputs.
+pub fn controllability(a: &Mat4, b: &[Vec<f64>; 4]) -> Option<Controllability> {
+    let m = b[0].len();
+    if m == 0 {
+        return None;
+    }
+    let rows = controllability_matrix(a, b);
     let s = linalg::singular_values(&rows);
     let tol = (4 * m).max(4) as f64 * f64::EPSILON * s[0];
     let rank = s.iter().filter(|&&v| v > tol).count();

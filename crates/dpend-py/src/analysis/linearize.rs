@@ -6,8 +6,9 @@ use crate::error::{analysis, value_error};
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::analysis::linearize::{
-    equilibrium, jacobian as jacobian_at, linearization_error as linerr, linearize as lin, Basis,
-    Complex, Coordinates, Input, Joint, LinErrOptions, ModeKind, Stability,
+    controllability_matrix, equilibrium, jacobian as jacobian_at, linearization_error as linerr,
+    linearize as lin, Basis, Complex, Coordinates, Input, Joint, LinErrOptions, ModeKind,
+    Stability,
 };
 use dpend::analysis::Integrator;
 use dpend::models::Equilibrium;
@@ -88,7 +89,7 @@ fn c64(z: Complex) -> Complex64 {
 /// "unstable" or "marginal"), `unstable_directions`, `controllability`
 /// (None without inputs, else a dict: `rank` of [B, AB, A²B, A³B] with
 /// MATLAB's tolerance, `controllable`, `singular_values` (4,),
-/// `condition`), `about`, `state` (the state's names) and `inputs`.
+/// `condition`, `matrix` (4, 4m) = [B, AB, A²B, A³B]), `about`, `state` (the state's names) and `inputs`.
 ///
 /// Example:
 ///     >>> lin = dpend.linearize(dpend.Pendulum.point_masses(), "up-up", input="elbow")
@@ -179,6 +180,10 @@ pub fn linearize<'py>(
                 PyArray1::from_slice(py, &c.singular_values),
             )?;
             x.set_item("condition", c.condition)?;
+            x.set_item(
+                "matrix",
+                matrix(py, &controllability_matrix(&l.a, &l.b), 4 * m)?,
+            )?;
             d.set_item("controllability", x)?;
         }
     }

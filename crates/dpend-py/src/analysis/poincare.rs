@@ -386,7 +386,7 @@ pub fn poincare_map<'py>(
 ///
 /// Example:
 ///     >>> y0 = dpend.energy_seed(p, -15.0, 0.5, 0.0)   # θ1 = 0.5, ω1 = 0 on θ2 = 0
-///     >>> p.energy(y0)
+///     >>> round(p.energy(y0), 9)
 ///     -15.0
 #[pyfunction]
 #[pyo3(signature = (pendulum, energy, angle, omega, *, section="theta2", value=None,
