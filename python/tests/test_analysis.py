@@ -350,6 +350,28 @@ def test_lyapunov_bad_arguments(unit, kwargs, name):
         dpend.lyapunov(unit, S0, **kwargs)
 
 
+def test_lyapunov_canonical_start(unit):
+    a = dpend.lyapunov(unit, S0, 30.0, estimator="spectrum")
+    b = dpend.lyapunov(unit, unit.to_canonical(S0), 30.0, estimator="spectrum", velocities=False)
+    assert np.array_equal(a.exponents, b.exponents)
+    assert np.allclose(unit.to_velocities(b.final_state), a.final_state, atol=1e-12)
+
+
+def test_failed_integrations_raise_integration_error(unit):
+    for f, args, kwargs in [
+        (dpend.lyapunov, (S0, 30.0), dict(max_steps=5)),
+        (dpend.lyapunov, (S0, 30.0), dict(max_steps=5, estimator="spectrum")),
+        (dpend.lyapunov, (S0, 30.0), dict(max_steps=5, estimator="separation")),
+        (dpend.poincare, (S0, 30.0), dict(max_steps=5)),
+        (dpend.classify, (S0, 30.0), dict(max_steps=5)),
+    ]:
+        with pytest.raises(dpend.IntegrationError) as e:
+            f(unit, *args, **kwargs)
+        assert 0 <= e.value.t < 30.0 and "steps" in str(e.value)
+    with pytest.raises(dpend.IntegrationError):
+        dpend.poincare_map(unit, -10.0, seeds=[[0.5], [0.0]], max_steps=5)
+
+
 def test_lyapunov_bad_start(unit):
     with pytest.raises(ValueError, match="y0"):
         dpend.lyapunov(unit, [0, 0, 0], 20.0)

@@ -22,6 +22,8 @@ LONG_CALLS = {
     "poincare_map": "dpend.poincare_map(p, -5.0, seed_angle=(-3, 3, 40), seed_omega=(-6, 6, 40),"
                     " max_crossings=5000, t_end=1e7)",
     "classify": "dpend.classify(p, [2.0, 2.5, 0.0, 0.0], 1e6, dt=1.0)",
+    "poincare": "dpend.poincare(p, [2.0, 2.5, 0.0, 0.0], 1e9)",
+    "linerr": "dpend.linerr(p, [0.1, 0.2], t_end=1e7, dt=10.0)",
 }
 
 
