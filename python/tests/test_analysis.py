@@ -145,6 +145,10 @@ def test_poincare_map_at_fixed_energy(unit):
         assert np.array_equal(o.seed, m.seeds[:, o.seed_index])
         one = dpend.poincare(unit, o.y0, 2000.0, max_crossings=40)
         assert np.allclose(one.t, o.t, atol=1e-9) and np.allclose(one.points, o.points, atol=1e-7)
+    # Below the lowest energy no seed is allowed: an empty map.
+    none = dpend.poincare_map(unit, -40.0, seed_angle=(-1, 1, 2), seed_omega=(-1, 1, 2))
+    assert none.n_crossings == 0 and none.y.shape == (4, 0) and none.y0.shape == (4, 0)
+    assert not none.seed_used.any() and none.orbits == []
     # Explicit seeds give the same map.
     m2 = dpend.poincare_map(unit, e, seeds=m.seeds, max_crossings=40, t_end=2000.0)
     assert np.array_equal(m2.t, m.t) and np.array_equal(m2.points, m.points)
@@ -508,6 +512,13 @@ def test_point_mass_jacobian_against_the_lagrangian():
         J = dpend.jacobian(p, x)
         assert np.allclose(J, fd_jacobian(lambda y: f(0, y), x), rtol=1e-7, atol=1e-7)
     assert np.allclose(dpend.jacobian(p, [0, 0, 0, 0]), dpend.linearize(p).A, atol=1e-12)
+    # In joint coordinates: P⁻¹ J(P φ) P with θ = P φ.
+    P = np.array([[1, 0, 0, 0], [1, 1, 0, 0], [0, 0, 1, 0], [0, 0, 1, 1]], float)
+    phi = np.array([0.3, -0.5, 1.0, 0.5])
+    Jj = dpend.jacobian(p, phi, coordinates="joint")
+    assert np.allclose(Jj, np.linalg.inv(P) @ fd_jacobian(lambda y: f(0, y), P @ phi) @ P, rtol=1e-7, atol=1e-7)
+    with pytest.raises(ValueError, match="`coordinates`"):
+        dpend.jacobian(p, phi, coordinates="cartesian")
 
 
 def test_analytic_small_oscillations_and_growth_rates(unit):

@@ -66,7 +66,8 @@ fn intervals_held(duration: f64, tau: f64, bytes: f64) -> PyResult<()> {
 ///   `skip` seconds to where ln d comes within `margin` of its saturated
 ///   level; or `fit=(from, to)`, s). A finite-time estimate from one episode.
 /// - "spectrum": all four exponents λ1 ≥ … ≥ λ4 from the variational
-///   equations, QR re-orthonormalised every `tau`. For the conservative
+///   equations, QR re-orthonormalised every `tau` (in the order of the QR's
+///   vectors, which is by size once they have converged). For the conservative
 ///   pendulum they come in pairs ±λ and sum to zero (to the tolerance).
 ///
 /// Distances and directions are Euclidean in the canonical state
