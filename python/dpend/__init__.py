@@ -33,6 +33,27 @@ from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
 from ._native import Drives, Friction, JointFriction, PivotMotion, TorqueDrive, simulate_friction
 from ._native import Scenario, load_scenario
+from ._analysis import (
+    EQUILIBRIA,
+    Classification,
+    Linearization,
+    LinearizationError,
+    LyapunovResult,
+    PoincareMap,
+    PoincareResult,
+    PowerSpectrum,
+    classify,
+    energy_seed,
+    jacobian,
+    linearization_error,
+    linearize,
+    linearize_all,
+    linerr,
+    lyapunov,
+    poincare,
+    poincare_map,
+    power_spectrum,
+)
 
 __version__: str = _native.__version__
 
@@ -45,6 +66,25 @@ __all__ = [
     "TorqueDrive",
     "load_scenario",
     "simulate_friction",
+    "Classification",
+    "EQUILIBRIA",
+    "Linearization",
+    "LinearizationError",
+    "LyapunovResult",
+    "PoincareMap",
+    "PoincareResult",
+    "PowerSpectrum",
+    "classify",
+    "energy_seed",
+    "jacobian",
+    "linearization_error",
+    "linearize",
+    "linearize_all",
+    "linerr",
+    "lyapunov",
+    "poincare",
+    "poincare_map",
+    "power_spectrum",
     "IntegrationError",
     "OdeResult",
     "Pendulum",

@@ -126,6 +126,8 @@ def test_every_public_name_is_documented_with_an_example():
     missing = []
     for name in dpend.__all__:
         obj = getattr(dpend, name)
+        if not (inspect.isclass(obj) or callable(obj)):
+            continue  # a constant (dpend.EQUILIBRIA)
         doc = inspect.getdoc(obj) or ""
         if inspect.isclass(obj) and issubclass(obj, BaseException):
             ok = len(doc) > 20

@@ -24,7 +24,7 @@ def cli():
     exe = ROOT / "target" / "debug" / "dpend"
     if shutil.which("cargo") is None:
         if not exe.exists():
-            pytest.skip("no cargo to build the dpend CLI")
+            pytest.fail("no cargo to build the dpend CLI, and no target/debug/dpend")
     else:
         subprocess.run(["cargo", "build", "-q", "-p", "dpend-cli"], cwd=ROOT, check=True)
     return exe

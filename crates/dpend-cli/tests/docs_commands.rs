@@ -56,9 +56,11 @@ fn starts_like_a_command(s: &str) -> bool {
         }
         rest = tail.trim_start();
     }
-    ["dpend ", "cargo ", "scripts/", "e2e/", "python3 ", "./", ".venv/"]
-        .iter()
-        .any(|p| rest.starts_with(p))
+    [
+        "dpend ", "cargo ", "scripts/", "e2e/", "python3 ", "./", ".venv/",
+    ]
+    .iter()
+    .any(|p| rest.starts_with(p))
         || rest == "dpend"
 }
 
@@ -361,7 +363,10 @@ fn ci_runs_the_documented_python_commands() {
             );
         }
     }
-    assert!(n >= 2, "the README documents the Python package's install and tests");
+    assert!(
+        n >= 2,
+        "the README documents the Python package's install and tests"
+    );
 }
 
 fn expected_code(doc: &Documented) -> i32 {

@@ -5,6 +5,7 @@
 //! exceptions. The public Python API is `python/dpend/__init__.py`, which
 //! re-exports what is here (and adds `OdeResult` and `dpend.dask`).
 
+mod analysis;
 mod convert;
 mod error;
 mod hybrid;
@@ -34,5 +35,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hybrid::simulate_friction, m)?)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
+    analysis::register(m)?;
     Ok(())
 }

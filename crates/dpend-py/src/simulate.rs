@@ -12,8 +12,8 @@ use numpy::{PyArray1, PyArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use std::cell::RefCell;
-use std::sync::Mutex;
 use std::ops::ControlFlow;
+use std::sync::Mutex;
 
 /// The integrators by name, SciPy's names accepted as aliases.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -149,10 +149,28 @@ pub fn drive<S: dpend::ode::System<4> + Copy>(
         }
     }
     match m {
-        Method::Dopri5(o) => go(Dopri5::new(p, t0, y0, t_end, o)?, output, events, watch, sink),
-        Method::Dop853(o) => go(Dop853::new(p, t0, y0, t_end, o)?, output, events, watch, sink),
+        Method::Dopri5(o) => go(
+            Dopri5::new(p, t0, y0, t_end, o)?,
+            output,
+            events,
+            watch,
+            sink,
+        ),
+        Method::Dop853(o) => go(
+            Dop853::new(p, t0, y0, t_end, o)?,
+            output,
+            events,
+            watch,
+            sink,
+        ),
         Method::Rk4(h) => go(Rk4::new(p, t0, y0, t_end, h)?, output, events, watch, sink),
-        Method::Gauss(h, k) => go(Gauss::new(p, t0, y0, t_end, h, k)?, output, events, watch, sink),
+        Method::Gauss(h, k) => go(
+            Gauss::new(p, t0, y0, t_end, h, k)?,
+            output,
+            events,
+            watch,
+            sink,
+        ),
     }
 }
 
