@@ -135,5 +135,64 @@ c.plot(fr.t, fr.friction_torque[1], label="friction torque, elbow", lw=0.8)
 c.set(xlabel="t (s)", ylabel="torque (N m)"); c.legend(fontsize=8)
 print(f"{fr.n_switches} mode switches (shoulder, elbow); energy ledger closes to {fr.energy_balance_drift:.1e}")
 """)
+
+md("""
+## Poincaré section at fixed energy
+
+Orbits of the unit pendulum at H = −15 J, each seeded on the section
+θ2 = 0 (ω2 > 0) and recorded at its crossings of it, projected on (θ1, ω1):
+closed curves are quasi-periodic orbits on tori, the scattered points one
+chaotic sea.
+""")
+code("""
+pm = dpend.poincare_map(unit, -15.0, seed_angle=(-1.4, 1.4, 9), seed_omega=(-5.5, 4.0, 9), t_end=500.0, max_crossings=300)
+fig, ax = plt.subplots(figsize=(6.5, 5.5))
+ax.scatter(pm.points[0], pm.points[1], c=pm.orbit, s=0.6, cmap="turbo", linewidths=0)
+ax.set(xlabel="θ1 (rad)", ylabel="ω1 (rad/s)", title="Poincaré section θ2 = 0, ω2 > 0, H = −15 J")
+print(f"{len(pm.orbits)} orbits, {pm.points.shape[1]} crossings")
+""")
+md("""
+## The largest Lyapunov exponent
+
+The paper's way: the logarithm of the distance between two nearby
+trajectories grows linearly while they are close; its slope is λ1. Benettin's
+method (repeated renormalisation of one nearby trajectory) gives the
+asymptotic exponent with an uncertainty. The fit over the first seconds
+measures the finite-time growth from this start, which is faster than the
+long-time average.
+""")
+code("""
+sep = dpend.lyapunov(ps.pendulum, ps.y0, estimator="separation")
+ben = dpend.lyapunov(ps.pendulum, ps.y0, estimator="benettin")
+fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.8))
+a.plot(sep.t, sep.ln_d, lw=0.8, label="ln d(t)")
+tt = np.array([sep.fit_from, sep.fit_to])
+a.plot(tt, sep.intercept + sep.slope * tt, "r--", label=f"fit: slope {sep.slope:.2f} ± {sep.stderr:.2f} /s")
+a.set(xlabel="t (s)", ylabel="ln d", title="separation of two trajectories"); a.legend(fontsize=8)
+b.plot(ben.t, ben.history)
+b.axhline(ben.exponent, color="k", lw=0.6)
+b.set(xlabel="t (s)", ylabel="λ1 estimate (1/s)", title=f"Benettin: λ1 = {ben.exponent:.3f} ± {ben.uncertainty:.3f} /s")
+fig.tight_layout()
+""")
+md("""
+## Linearization about the equilibria and the error of the linear model
+
+The paper's A matrix (its §6.2) about hanging down: x' = A x. The linear
+model is good for small deflections only: its error grows with the
+deflection (here the shoulder deflected, from rest, over 10 s).
+""")
+code("""
+lin = dpend.linearize(unit, "down-down", input="shoulder")
+np.set_printoptions(precision=4, suppress=True)
+print("A =")
+print(lin.A)
+print("B =", lin.B.ravel())
+print("normal-mode frequencies (rad/s):", lin.frequencies)
+err = dpend.linearization_error(unit, np.radians([1, 2, 5, 10, 20]))
+fig, ax = plt.subplots(figsize=(7, 3.8))
+for d, e in zip(err.deflections, err.error):
+    ax.semilogy(err.t[1:], e[1:], label=f"{np.degrees(d):.0f}°")
+ax.set(xlabel="t (s)", ylabel="|θ nonlinear − θ linear| (rad)", title="error of the linear model"); ax.legend(title="deflection", fontsize=8)
+""")
 nb = nbf.v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
 nbf.write(nb, sys.argv[1])
