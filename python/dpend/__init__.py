@@ -24,11 +24,14 @@ from __future__ import annotations
 
 from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
+from . import dask  # dpend.dask.map; dask itself is imported when that is called
+from ._map import MapResult
 
 __version__: str = _native.__version__
 
 __all__ = [
     "IntegrationError",
+    "MapResult",
     "OdeResult",
     "Pendulum",
     "Preset",
@@ -72,3 +75,19 @@ def simulate(pendulum, y0, t_end, **options) -> OdeResult:
 
 simulate.__doc__ = _native.simulate.__doc__
 simulate.__wrapped__ = _native.simulate  # type: ignore[attr-defined]
+
+
+# `dpend.map` is served by the module's __getattr__, not bound as a global:
+# the code of this module (OdeResult.__repr__) calls the builtin `map`. For
+# the same reason it is not in __all__ (`from dpend import *` would shadow
+# the builtin).
+def __getattr__(name: str):
+    if name == "map":
+        from ._map import map
+
+        return map
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(set(globals()) | {"map"})

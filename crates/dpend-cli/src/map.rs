@@ -19,6 +19,7 @@ use dpend_ensemble::{
 };
 use serde_json::{json, Value};
 use std::io::{BufWriter, IsTerminal, Write};
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 /// What a map shows.
@@ -105,24 +106,71 @@ fn usage<T>(msg: impl Into<String>) -> Result<T, UsageError> {
     Err(UsageError(msg.into()))
 }
 
-fn axis(flag: &str, text: &str, degrees: bool) -> Result<Axis, UsageError> {
+/// One axis of a map as asked: `NAME=FROM:TO:N` as the command line spells
+/// it, or its parts (from Python); checked by [`plan`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum AxisRequest {
+    /// `NAME=FROM:TO:N`.
+    Text(String),
+    /// The same, parsed: a parameter name of [`Param::NAMES`], the ends (rad,
+    /// or degrees with `degrees`) and the count.
+    Parts {
+        /// The parameter's name.
+        name: String,
+        /// First value.
+        from: f64,
+        /// Last value.
+        to: f64,
+        /// Number of values, 1..=65536.
+        n: usize,
+    },
+}
+
+impl AxisRequest {
+    /// How a message quotes it: as the command line spells it.
+    pub fn text(&self) -> String {
+        match self {
+            AxisRequest::Text(t) => t.clone(),
+            AxisRequest::Parts { name, from, to, n } => format!("{name}={from}:{to}:{n}"),
+        }
+    }
+}
+
+/// The largest count of an axis.
+pub const MAX_AXIS_POINTS: usize = 65_536;
+
+fn axis(flag: &str, req: &AxisRequest, degrees: bool) -> Result<Axis, UsageError> {
+    let text = req.text();
     let bad = || {
         UsageError(format!(
             "`{flag}` = {text}: expected NAME=FROM:TO:N, NAME one of {}",
             Param::NAMES.join(", ")
         ))
     };
-    let (name, range) = text.split_once('=').ok_or_else(bad)?;
-    let param = Param::parse(name.trim()).ok_or_else(bad)?;
-    let parts: Vec<&str> = range.split(':').collect();
-    if parts.len() != 3 {
-        return Err(bad());
-    }
-    let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
-    let (Some(a), Some(b), Ok(n)) = (num(parts[0]), num(parts[1]), parts[2].trim().parse()) else {
-        return Err(bad());
+    let (param, a, b, n) = match req {
+        AxisRequest::Text(text) => {
+            let (name, range) = text.split_once('=').ok_or_else(bad)?;
+            let param = Param::parse(name.trim()).ok_or_else(bad)?;
+            let parts: Vec<&str> = range.split(':').collect();
+            if parts.len() != 3 {
+                return Err(bad());
+            }
+            let num = |s: &str| s.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+            let (Some(a), Some(b), Ok(n)) = (num(parts[0]), num(parts[1]), parts[2].trim().parse())
+            else {
+                return Err(bad());
+            };
+            (param, a, b, n)
+        }
+        AxisRequest::Parts { name, from, to, n } => {
+            let param = Param::parse(name.trim()).ok_or_else(bad)?;
+            if !(from.is_finite() && to.is_finite()) {
+                return Err(bad());
+            }
+            (param, *from, *to, *n)
+        }
     };
-    if n == 0 || n > 65_536 {
+    if n == 0 || n > MAX_AXIS_POINTS {
         return usage(format!("`{flag}` = {text}: N must be in 1..=65536"));
     }
     let s = if degrees && param.is_angular() {
@@ -275,7 +323,7 @@ fn coord_label(c: Coord) -> &'static str {
 
 /// The options of `dpend map poincare`, checked: the quantity.
 fn poincare_quantity(
-    args: &MapArgs,
+    args: &MapRequest,
     base: &Pendulum,
     x: &Axis,
     y: &Axis,
@@ -357,12 +405,81 @@ fn poincare_quantity(
     })
 }
 
-/// `dpend map`.
+/// What `dpend map` (and `dpend.map` in Python) is asked for: everything
+/// but where the results go. [`plan`] checks it.
+#[derive(Debug, Clone)]
+pub struct MapRequest {
+    /// What each grid point reports.
+    pub kind: MapKind,
+    /// Column axis (`--x`).
+    pub x: AxisRequest,
+    /// Row axis (`--y`).
+    pub y: AxisRequest,
+    /// `K/N`: part K of N (1-based), a block of rows (`--shard`).
+    pub shard: Option<String>,
+    /// Initial separation of the twin trajectory (ftle).
+    pub d0: f64,
+    /// Steps between renormalisations (ftle), >= 1.
+    pub renorm: usize,
+    /// The energy of every seed, J (poincare).
+    pub energy: Option<f64>,
+    /// Crossings recorded per orbit (poincare) [default: 200].
+    pub crossings: Option<usize>,
+    /// `theta1=VALUE` or `theta2=VALUE` (poincare) [default: theta2=0].
+    pub section: Option<String>,
+    /// Rising or falling (poincare) [default: rising].
+    pub direction: Option<DirectionArg>,
+    /// The scenario: preset, file, model and start.
+    pub scenario: ScenarioArgs,
+    /// The integrator.
+    pub solver: SolverArgs,
+}
+
+impl MapArgs {
+    /// The request of these flags.
+    pub fn request(&self) -> MapRequest {
+        MapRequest {
+            kind: self.kind,
+            x: AxisRequest::Text(self.x.clone()),
+            y: AxisRequest::Text(self.y.clone()),
+            shard: self.shard.clone(),
+            d0: self.d0,
+            renorm: self.renorm,
+            energy: self.energy,
+            crossings: self.crossings,
+            section: self.section.clone(),
+            direction: self.direction,
+            scenario: self.scenario.clone(),
+            solver: self.solver.clone(),
+        }
+    }
+}
+
+/// A checked map request: the map, the rows to compute and the side file.
+#[derive(Debug, Clone)]
+pub struct MapPlan {
+    /// What each grid point reports.
+    pub kind: MapKind,
+    /// The whole map.
+    pub spec: MapSpec,
+    /// The rows to compute (all of them, or a shard's).
+    pub rows: Range<usize>,
+    /// The shard, 0-based part and count ((0, 1) for the whole map).
+    pub shard: (usize, usize),
+    /// The shape of the rows' values: (rows, nx) and a point's dimensions.
+    pub shape: Vec<usize>,
+    /// The shape of the whole map.
+    pub full_shape: Vec<usize>,
+    /// The JSON side file but its `npy_sha256`.
+    pub meta: Value,
+}
+
+/// Check a map request and lay the map out: the defaults, the
+/// [`MapSpec`], the shard's rows and the side file, all before computing.
 ///
 /// # Errors
-/// A [`UsageError`] for bad flags; I/O errors.
-pub fn map(args: &MapArgs) -> anyhow::Result<()> {
-    crate::npy::check_file_name("output", &args.output)?;
+/// A [`UsageError`] naming the flag for a bad request.
+pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
     let poincare = args.kind == MapKind::Poincare;
     if !poincare {
         for (set, flag) in [
@@ -372,8 +489,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             (args.direction.is_some(), "--direction"),
         ] {
             if set {
-                return usage(format!("{flag} applies to `dpend map poincare` only"))
-                    .map_err(Into::into);
+                return usage(format!("{flag} applies to `dpend map poincare` only"));
             }
         }
     } else {
@@ -387,21 +503,19 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         {
             return usage(
                 "`dpend map poincare` seeds every orbit from --x, --y and --energy: --theta1, --theta2, --omega1, --omega2, --p1, --p2 do not apply",
-            )
-            .map_err(Into::into);
+            );
         }
     }
     let method = map_method(&args.solver)?;
     if poincare && !matches!(method, Method::Rk4 { .. }) {
         return usage(
             "`dpend map poincare` integrates with RK4 lanes only (--method rk4, --step H): the crossings are located on RK4's Hermite interpolant",
-        )
-        .map_err(Into::into);
+        );
     }
     let x = axis("x", &args.x, args.scenario.state.degrees)?;
     let y = axis("y", &args.y, args.scenario.state.degrees)?;
     if x.param == y.param {
-        return usage(format!("--x and --y both vary {}", x.param.name())).map_err(Into::into);
+        return usage(format!("--x and --y both vary {}", x.param.name()));
     }
     // The axes may set the angles: give the layers placeholders where none came.
     let mut state = args.scenario.state.clone();
@@ -426,11 +540,11 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     let t_end = lay.t_end(false, if poincare { 1000.0 } else { 10.0 })?;
     if let Method::Rk4 { dt } | Method::Gl4 { dt } = method {
         if t_end / dt > 1e9 {
-            return usage("more than 1e9 steps: raise --step or lower --t-end").map_err(Into::into);
+            return usage("more than 1e9 steps: raise --step or lower --t-end");
         }
     }
     if !(args.d0 > 0.0 && args.d0 < 1.0) || args.renorm == 0 {
-        return usage("--d0 must be in (0, 1) and --renorm >= 1").map_err(Into::into);
+        return usage("--d0 must be in (0, 1) and --renorm >= 1");
     }
     let quantity = match args.kind {
         MapKind::Flip => Quantity::FlipTime,
@@ -481,84 +595,10 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             return usage(format!(
                 "no seed of the grid can have `energy` = {} J on the section: raise --energy or move --x/--y into the allowed region",
                 args.energy.unwrap_or(f64::NAN)
-            ))
-            .map_err(Into::into);
+            ));
         }
     }
-    // The job's size before it starts: refuse what cannot finish, announce
-    // what is merely large.
-    let cells = rows.len() as f64 * x.n as f64;
-    let out_bytes = shape.iter().map(|&d| d as f64).product::<f64>() * 8.0 + 256.0;
-    crate::budget::fits_on_disk(&args.output, out_bytes, "output")?;
-    let (steps, rate) = match method {
-        Method::Rk4 { dt } => (t_end / dt, RK4_RATE),
-        Method::Gl4 { dt } => (t_end / dt, GL4_RATE),
-        Method::Dopri5 { rtol, atol } => (pilot_steps(&spec, rtol, atol, t_end)?, DOPRI5_RATE),
-    };
-    crate::budget::steps_in_range(steps, "estimated from the grid's corners, edges and centre")?;
-    let threads = rayon::current_num_threads() as f64;
-    crate::budget::announce(
-        &format!("a {} x {} map", x.n, rows.len()),
-        out_bytes,
-        Some(cells * steps / (rate * threads)),
-        args.quiet,
-    );
-    if let Some(png) = &args.png {
-        if width > 1 && !poincare {
-            return usage("--png draws one value per cell: not for `dpend map final` or `work`")
-                .map_err(Into::into);
-        }
-        dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(e.to_string()))?;
-    }
-    // The NPY, its side file and the picture are staged beside their paths
-    // (so every path is checked before computing) and renamed into place
-    // together at the end: a failed or interrupted run writes none of them
-    // (and leaves an older map of the same name intact).
-    let stage = |flag: &str, path: &Path| {
-        Staged::new(path).map_err(|e| UsageError(format!("`{flag}` = {}: {e:#}", path.display())))
-    };
-    let npy = stage("output", &args.output)?;
-    let side = stage("output", &side_file(&args.output))?;
-    let png_out = match &args.png {
-        Some(p) => Some(stage("png", p)?),
-        None => None,
-    };
-    let mut out = crate::npy::Writer::new(BufWriter::new(npy.file()), &shape)?;
-    // Bands of rows, a few tiles per thread each: memory stays bounded by
-    // the band, whatever the map's size.
-    let per_band = (4 * TILE * rayon::current_num_threads())
-        .div_ceil(x.n)
-        .min((256 << 20) / (8 * spec.row_len()).max(1))
-        .max(1);
-    let bar = if !args.quiet && std::io::stderr().is_terminal() {
-        let b = indicatif::ProgressBar::new(rows.len() as u64);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "map [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})",
-            )
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
-            .progress_chars("=> "),
-        );
-        b
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let mut buf = Vec::new();
-    let mut r = rows.start;
-    let started = std::time::Instant::now();
-    while r < rows.end {
-        let e = (r + per_band).min(rows.end);
-        buf.clear();
-        buf.resize((e - r) * spec.row_len(), 0.0);
-        spec.compute_rows(r..e, &mut buf);
-        let bytes: Vec<u8> = buf.iter().flat_map(|v| v.to_le_bytes()).collect();
-        out.write_all(&bytes)?;
-        bar.set_position((e - rows.start) as u64);
-        r = e;
-    }
-    let digest = out.finish()?;
-    bar.finish_and_clear();
-    let meta = json!({
+    let mut meta = json!({
         "format": "dpend-map/1",
         "kind": args.kind.name(),
         "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s", MapKind::Work => "accepted steps, rejected attempts, evaluations", MapKind::Poincare => "" },
@@ -583,7 +623,6 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             "time until |theta1| or |theta2| first exceeds pi (linear interpolation within the step), t_end if never"
         },
     });
-    let mut meta = meta;
     if let Quantity::Poincare {
         crossings,
         section,
@@ -613,6 +652,140 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             o.remove("ftle");
         }
     }
+    Ok(MapPlan {
+        kind: args.kind,
+        spec,
+        rows,
+        shard: (k, n),
+        shape,
+        full_shape,
+        meta,
+    })
+}
+
+impl MapPlan {
+    /// The members' steps each (estimated for dopri5 from a pilot) and the
+    /// rate the time estimate assumes, pendulum-steps per second per thread.
+    ///
+    /// # Errors
+    /// A [`UsageError`] for members that would need more than
+    /// [`crate::budget::MAX_STEPS_PER_MEMBER`] steps.
+    pub fn work(&self) -> Result<(f64, f64), UsageError> {
+        let t_end = self.spec.options.t_end;
+        let (steps, rate) = match self.spec.options.method {
+            Method::Rk4 { dt } => (t_end / dt, RK4_RATE),
+            Method::Gl4 { dt } => (t_end / dt, GL4_RATE),
+            Method::Dopri5 { rtol, atol } => {
+                (pilot_steps(&self.spec, rtol, atol, t_end)?, DOPRI5_RATE)
+            }
+        };
+        crate::budget::steps_in_range(
+            steps,
+            "estimated from the grid's corners, edges and centre",
+        )?;
+        Ok((steps, rate))
+    }
+
+    /// Rows per band: a few tiles per thread each, and at most 256 MiB, so
+    /// that memory stays bounded by the band whatever the map's size.
+    pub fn band_rows(&self, threads: usize) -> usize {
+        (4 * TILE * threads)
+            .div_ceil(self.spec.x.n)
+            .min((256 << 20) / (8 * self.spec.row_len()).max(1))
+            .max(1)
+    }
+
+    /// The number of values of the rows: `rows.len() * spec.row_len()`.
+    pub fn len(&self) -> usize {
+        self.rows.len() * self.spec.row_len()
+    }
+
+    /// No values (never: a plan has at least one row and column).
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+}
+
+/// `dpend map`.
+///
+/// # Errors
+/// A [`UsageError`] for bad flags; I/O errors.
+pub fn map(args: &MapArgs) -> anyhow::Result<()> {
+    crate::npy::check_file_name("output", &args.output)?;
+    let plan = plan(&args.request())?;
+    let MapPlan {
+        spec, rows, shape, ..
+    } = &plan;
+    let (rows, x, y) = (rows.clone(), spec.x, spec.y);
+    let (t_end, quantity) = (spec.options.t_end, spec.quantity);
+    let poincare = args.kind == MapKind::Poincare;
+    let width = quantity.width();
+    // The job's size before it starts: refuse what cannot finish, announce
+    // what is merely large.
+    let cells = rows.len() as f64 * x.n as f64;
+    let out_bytes = shape.iter().map(|&d| d as f64).product::<f64>() * 8.0 + 256.0;
+    crate::budget::fits_on_disk(&args.output, out_bytes, "output")?;
+    let (steps, rate) = plan.work()?;
+    let threads = rayon::current_num_threads() as f64;
+    crate::budget::announce(
+        &format!("a {} x {} map", x.n, rows.len()),
+        out_bytes,
+        Some(cells * steps / (rate * threads)),
+        args.quiet,
+    );
+    if let Some(png) = &args.png {
+        if width > 1 && !poincare {
+            return usage("--png draws one value per cell: not for `dpend map final` or `work`")
+                .map_err(Into::into);
+        }
+        dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(e.to_string()))?;
+    }
+    // The NPY, its side file and the picture are staged beside their paths
+    // (so every path is checked before computing) and renamed into place
+    // together at the end: a failed or interrupted run writes none of them
+    // (and leaves an older map of the same name intact).
+    let stage = |flag: &str, path: &Path| {
+        Staged::new(path).map_err(|e| UsageError(format!("`{flag}` = {}: {e:#}", path.display())))
+    };
+    let npy = stage("output", &args.output)?;
+    let side = stage("output", &side_file(&args.output))?;
+    let png_out = match &args.png {
+        Some(p) => Some(stage("png", p)?),
+        None => None,
+    };
+    let mut out = crate::npy::Writer::new(BufWriter::new(npy.file()), shape)?;
+    // Bands of rows, a few tiles per thread each: memory stays bounded by
+    // the band, whatever the map's size.
+    let per_band = plan.band_rows(rayon::current_num_threads());
+    let bar = if !args.quiet && std::io::stderr().is_terminal() {
+        let b = indicatif::ProgressBar::new(rows.len() as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "map [{bar:40}] {pos}/{len} rows, {elapsed} (eta {eta})",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar())
+            .progress_chars("=> "),
+        );
+        b
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let mut buf = Vec::new();
+    let mut r = rows.start;
+    let started = std::time::Instant::now();
+    while r < rows.end {
+        let e = (r + per_band).min(rows.end);
+        buf.clear();
+        buf.resize((e - r) * spec.row_len(), 0.0);
+        spec.compute_rows(r..e, &mut buf);
+        let bytes: Vec<u8> = buf.iter().flat_map(|v| v.to_le_bytes()).collect();
+        out.write_all(&bytes)?;
+        bar.set_position((e - rows.start) as u64);
+        r = e;
+    }
+    let digest = out.finish()?;
+    bar.finish_and_clear();
+    let mut meta = plan.meta.clone();
     meta["npy_sha256"] = json!(digest);
     side.file()
         .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;

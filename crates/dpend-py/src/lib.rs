@@ -7,6 +7,7 @@
 
 mod convert;
 mod error;
+mod map;
 mod model;
 mod run;
 mod simulate;
@@ -24,5 +25,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::preset, m)?)?;
     m.add_function(wrap_pyfunction!(model::presets, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(map::map, m)?)?;
+    m.add_function(wrap_pyfunction!(map::npy_sha256, m)?)?;
     Ok(())
 }
