@@ -115,8 +115,10 @@ Keyword options (the CLI's flags; all optional):
         inertias about them, kg m²).
     preset: a named scenario (dpend.presets()); config: a scenario file
         (TOML). The other options override them.
-    theta1, theta2 (rad), omega1, omega2 (rad/s) or p1, p2 (kg m²/s):
-        the start of every grid point but the axes' parameters (default 0);
+    theta1, theta2 (rad): the start's angles where no axis sets them
+        (then required, unless a preset or config gives them); omega1,
+        omega2 (rad/s, default 0) or p1, p2 (kg m²/s): its velocities or
+        momenta; every grid point starts there but for the axes' values.
         degrees: read angles (and angular velocities) in degrees.
     method: "rk4" (default), "gauss4" ("gl4") or "dopri5";
         step: the fixed step of rk4 and gauss4, s (default 0.01);
