@@ -61,6 +61,12 @@ class MapResult:
             f"rows={tuple(self.meta['rows'])})"
         )
 
+    def __array__(self, dtype=None, copy=None):
+        """`numpy.asarray(result)` is `result.values`."""
+        if dtype is None or np.dtype(dtype) == self.values.dtype:
+            return self.values.copy() if copy else self.values
+        return self.values.astype(dtype)
+
     def __eq__(self, other: object) -> bool:
         """Bit-identical values (NaN equal to NaN), axes and metadata."""
         if not isinstance(other, MapResult):

@@ -73,3 +73,25 @@ def simulate(pendulum: Pendulum, y0: ArrayLike, t_end: float, *, method: str = "
              events: Callable[[float, F64], float] | Sequence[Callable[[float, F64], float]] | None = None,
              velocities: bool = True, h_max: float | None = None, max_steps: int = 100_000_000,
              t0: float = 0.0) -> dict[str, Any]: ...
+
+# --- maps (dpend.map wraps this dict into a MapResult; dpend.dask.map) ---------
+
+MapAxis = tuple[str, float, float, int]
+MapKind = Literal["flip", "ftle", "energy-error", "energy_error", "final", "work", "poincare"]
+
+def map(kind: MapKind, x: MapAxis | None = None, y: MapAxis | None = None, *,
+        pendulum: Pendulum | None = None, preset: str | None = None, config: str | None = None,
+        model: Literal["point-mass", "rods", "rigid"] | None = None,
+        m1: float | None = None, m2: float | None = None, l1: float | None = None, l2: float | None = None,
+        g: float | None = None, c1: float | None = None, c2: float | None = None,
+        i1: float | None = None, i2: float | None = None,
+        theta1: float | None = None, theta2: float | None = None,
+        omega1: float | None = None, omega2: float | None = None,
+        p1: float | None = None, p2: float | None = None, degrees: bool = False,
+        method: Literal["rk4", "gauss4", "gl4", "dopri5"] | None = None, step: float | None = None,
+        rtol: float | None = None, atol: float | None = None, t_end: float | None = None,
+        d0: float = 1e-8, renorm: int = 10, energy: float | None = None, crossings: int | None = None,
+        section: tuple[str, float] | str | None = None,
+        direction: Literal["rising", "falling"] | None = None,
+        shard: tuple[int, int] | str | None = None, plan_only: bool = False) -> dict[str, Any]: ...
+def npy_sha256(values: F64) -> str: ...
