@@ -231,16 +231,23 @@ fn checked_plan(py: Python<'_>, req: MapRequest) -> PyResult<MapPlan> {
 }
 
 /// The SHA-256 of the NPY file of `values` (shape `shape`), as `dpend map`
-/// writes it.
-fn npy_digest(shape: &[usize], values: &[f64]) -> Result<String, String> {
+/// writes it; None if `stop()` says so first (it is asked every 32 KiB).
+fn npy_digest(
+    shape: &[usize],
+    values: &[f64],
+    stop: impl Fn() -> bool,
+) -> Result<Option<String>, String> {
     let mut w = dpend_cli::npy::Writer::new(std::io::sink(), shape).map_err(|e| e.to_string())?;
     let mut bytes = Vec::with_capacity(8 * 4096);
     for chunk in values.chunks(4096) {
+        if stop() {
+            return Ok(None);
+        }
         bytes.clear();
         bytes.extend(chunk.iter().flat_map(|v| v.to_le_bytes()));
         w.write_all(&bytes).map_err(|e| e.to_string())?;
     }
-    w.finish().map_err(|e| e.to_string())
+    w.finish().map(Some).map_err(|e| e.to_string())
 }
 
 fn meta_dict<'py>(py: Python<'py>, meta: &impl std::fmt::Display) -> PyResult<Bound<'py, PyAny>> {
@@ -452,7 +459,8 @@ pub fn map<'py>(
                     .compute_rows(r..e, &mut out[at..at + (e - r) * row_len]);
                 r = e;
             }
-            let digest = npy_digest(&plan.shape, &out)?;
+            // Interrupted: `interruptible` discards what this returns.
+            let digest = npy_digest(&plan.shape, &out, interrupt::requested)?.unwrap_or_default();
             Ok((out, digest))
         },
         |_, e| PyRuntimeError::new_err(format!("dpend internal error (please report it): {e}")),
@@ -480,6 +488,9 @@ pub fn npy_sha256(py: Python<'_>, values: &Bound<'_, PyAny>) -> PyResult<String>
     let slice = ro
         .as_slice()
         .map_err(|_| value_error("`values` must be C-contiguous (numpy.ascontiguousarray)"))?;
-    py.detach(|| npy_digest(&shape, slice))
-        .map_err(PyRuntimeError::new_err)
+    py.detach(|| npy_digest(&shape, slice, || false))
+        .map_err(PyRuntimeError::new_err)?
+        .ok_or_else(|| {
+            PyRuntimeError::new_err("dpend internal error (please report it): digest stopped")
+        })
 }
