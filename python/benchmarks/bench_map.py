@@ -28,6 +28,7 @@ for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_v, "1")
 
 import argparse
+import gc
 import json
 import platform
 import subprocess
@@ -53,6 +54,26 @@ def best(f, repeat: int):
         out = f()
         times.append(time.perf_counter() - t)
     return min(times), out
+
+
+def settle(client) -> None:
+    """Wait until the scheduler has forgotten the previous run's tasks: the
+    shards are pure, so the same arguments submitted again while their
+    results are still held would be served from memory, not computed."""
+    gc.collect()
+    for _ in range(1000):
+        if client.run_on_scheduler(lambda dask_scheduler: len(dask_scheduler.tasks)) == 0:
+            return
+        time.sleep(0.01)
+    raise RuntimeError("the scheduler still holds tasks after 10 s")
+
+
+def best_dask(client, f, repeat: int):
+    def run():
+        settle(client)
+        return f()
+
+    return best(run, repeat)
 
 
 def grid(n: int):
@@ -183,11 +204,11 @@ def main() -> None:
                 Client(cluster) as client:
             dpend.dask.map("final", **dict(kw, x=("theta1", -1, 1, 8), y=("theta2", -1, 1, 8)), client=client, shards=2)
             for shards in [s for s in (2, 8, 32) if s <= n]:
-                t, rd = best(lambda: dpend.dask.map("final", **kw, client=client, shards=shards), a.repeat)
+                t, rd = best_dask(client, lambda: dpend.dask.map("final", **kw, client=client, shards=shards), a.repeat)
                 dask_rows.append((shards, t, rd == r))
             # Overhead: shards of one row of 8 members, 1 step each (next to no work).
             tiny = dict(x=("theta1", -1, 1, 8), y=("theta2", -1, 1, 64), t_end=dt, step=dt)
-            t_tiny, _ = best(lambda: dpend.dask.map("final", **tiny, client=client, shards=64), a.repeat)
+            t_tiny, _ = best_dask(client, lambda: dpend.dask.map("final", **tiny, client=client, shards=64), a.repeat)
             t_tiny_local, _ = best(lambda: dpend.map("final", **tiny), a.repeat)
             overhead = (t_tiny - t_tiny_local) / 64
 
@@ -199,9 +220,10 @@ def main() -> None:
     if dask_rows:
         print()
         print(f"dpend.dask.map, LocalCluster: 2 worker processes x 1 thread, RAYON_NUM_THREADS={per_worker} each")
-        print(f"{'shards':>26} {'time (s)':>17} {'speed-up':>8}  note (speed-up over one process, dpend.map with {threads()} threads)")
+        print(f"{'shards':>26} {'time (s)':>17} {'speed-up':>8} {'vs 1 thr':>11}  "
+              f"(speed-up over one process: dpend.map with {threads()} threads, and with 1)")
         for shards, t, same in dask_rows:
-            print(f"{shards:26d} {t:17.3f} {t_map / t:8.2f}  == dpend.map bit for bit: {same}")
+            print(f"{shards:26d} {t:17.3f} {t_map / t:8.2f} {t_map1 / t:11.2f}  == dpend.map bit for bit: {same}")
         print(f"overhead per shard: {overhead * 1e3:.1f} ms (64 shards of 8 members x 1 step: "
               f"{t_tiny:.3f} s on Dask, {t_tiny_local * 1e3:.1f} ms locally)")
 
