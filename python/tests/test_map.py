@@ -347,8 +347,16 @@ def test_ctrl_c_stops_a_long_map_within_a_second():
 
 
 def test_a_map_releases_the_gil():
-    # Long enough that the other thread gets many slices of the GIL.
-    kw = dict(x=("theta1", -3, 3, 48), y=("theta2", -3, 3, 48), t_end=3.0)
+    # Long enough (about 0.5 s, in a debug or release build) that the other
+    # thread gets many slices of the GIL.
+    kw = dict(x=("theta1", -3, 3, 48), y=("theta2", -3, 3, 48), t_end=1.0)
+    for _ in range(12):
+        start = time.perf_counter()
+        dpend.map("flip", **kw)
+        took = time.perf_counter() - start
+        if took > 0.4:
+            break
+        kw["t_end"] *= min(16.0, 0.6 / max(took, 1e-3))
     out = {}
     t = threading.Thread(target=lambda: out.setdefault("r", dpend.map("flip", **kw)))
     ticks = 0
