@@ -23,7 +23,11 @@ cloudpickle.register_pickle_by_value(sys.modules[__name__])
 
 @pytest.fixture(scope="module")
 def client():
-    with distributed.LocalCluster(
+    import dask
+
+    # A task survives this many deaths of the worker running it (Dask's
+    # default, pinned here against a site configuration): one kill is retried.
+    with dask.config.set({"distributed.scheduler.allowed-failures": 3}), distributed.LocalCluster(
         n_workers=2,
         threads_per_worker=1,
         processes=True,
