@@ -165,28 +165,34 @@ def main() -> None:
     print(f"problem E: {members} pendulums ({n} x {n} final map), RK4, dt = {dt}, {steps} steps")
     print(f"CPU: {cpu_model()}; {os.cpu_count()} logical CPUs; dpend threads (rayon): {threads()}; NumPy {np.__version__}, 1 thread")
     print(f"module: {so.name} ({time.ctime(so.stat().st_mtime)}); Python {platform.python_version()}")
+
+    print(f"load average before: {os.getloadavg()[0]:.2f} (other processes on these CPUs slow every row)")
     rows = []  # (what, threads, seconds, note)
 
     dpend.map("final", **dict(kw, x=("theta1", -1, 1, 8), y=("theta2", -1, 1, 8)))  # warm up
-    t_map, r = best(lambda: dpend.map("final", **kw), a.repeat)
-    rows.append(("dpend.map", threads(), t_map, ""))
-
     env1 = dict(os.environ, RAYON_NUM_THREADS="1")
-    out = subprocess.run([sys.executable, "-c", ONE_THREAD, json.dumps(kw), str(a.repeat)],
-                         capture_output=True, text=True, env=env1, check=True)
-    t_map1 = float(out.stdout.split()[-1])
-    rows.append(("dpend.map", 1, t_map1, "RAYON_NUM_THREADS=1"))
-
     binary = dpend_bin(a.dpend_bin)
+    # The four runs in turn, `repeat` rounds, the best of each: a burst of
+    # load from elsewhere then hits them alike.
+    times: dict[str, list[float]] = {"map": [], "map1": [], "cli": [], "cli1": []}
     with tempfile.TemporaryDirectory() as d:
         npy = Path(d) / "e.npy"
         cmd = [str(binary), "map", "final", f"--x=theta1=-3.14:3.14:{n}", f"--y=theta2=-3.14:3.14:{n}",
                "--t-end", repr(t_end), "--step", repr(dt), "-o", str(npy), "--quiet"]
-        t_cli, _ = best(lambda: subprocess.run(cmd, check=True), a.repeat)
+        for _ in range(a.repeat):
+            t, r = best(lambda: dpend.map("final", **kw), 1)
+            times["map"].append(t)
+            out = subprocess.run([sys.executable, "-c", ONE_THREAD, json.dumps(kw), "1"],
+                                 capture_output=True, text=True, env=env1, check=True)
+            times["map1"].append(float(out.stdout.split()[-1]))
+            times["cli"].append(best(lambda: subprocess.run(cmd, check=True), 1)[0])
+            times["cli1"].append(best(lambda: subprocess.run(cmd, check=True, env=env1), 1)[0])
         same = np.load(npy).tobytes() == r.values.tobytes()
-        rows.append(("dpend map (CLI)", threads(), t_cli, f"process + NPY; == dpend.map bit for bit: {same}"))
-        t_cli1, _ = best(lambda: subprocess.run(cmd, check=True, env=env1), a.repeat)
-        rows.append(("dpend map (CLI)", 1, t_cli1, "RAYON_NUM_THREADS=1"))
+    t_map, t_map1, t_cli, t_cli1 = (min(times[k]) for k in ("map", "map1", "cli", "cli1"))
+    rows.append(("dpend.map", threads(), t_map, ""))
+    rows.append(("dpend.map", 1, t_map1, "RAYON_NUM_THREADS=1"))
+    rows.append(("dpend map (CLI)", threads(), t_cli, f"process + NPY; == dpend.map bit for bit: {same}"))
+    rows.append(("dpend map (CLI)", 1, t_cli1, "RAYON_NUM_THREADS=1"))
 
     if not a.skip_numpy:
         t_np, ynp = best(lambda: numpy_rk4(n, steps, dt), 1)
@@ -226,6 +232,7 @@ def main() -> None:
             print(f"{shards:26d} {t:17.3f} {t_map / t:8.2f} {t_map1 / t:11.2f}  == dpend.map bit for bit: {same}")
         print(f"overhead per shard: {overhead * 1e3:.1f} ms (64 shards of 8 members x 1 step: "
               f"{t_tiny:.3f} s on Dask, {t_tiny_local * 1e3:.1f} ms locally)")
+    print(f"load average after: {os.getloadavg()[0]:.2f}")
 
 
 if __name__ == "__main__":
