@@ -165,7 +165,6 @@ def main() -> None:
     print(f"problem E: {members} pendulums ({n} x {n} final map), RK4, dt = {dt}, {steps} steps")
     print(f"CPU: {cpu_model()}; {os.cpu_count()} logical CPUs; dpend threads (rayon): {threads()}; NumPy {np.__version__}, 1 thread")
     print(f"module: {so.name} ({time.ctime(so.stat().st_mtime)}); Python {platform.python_version()}")
-
     print(f"load average before: {os.getloadavg()[0]:.2f} (other processes on these CPUs slow every row)")
     rows = []  # (what, threads, seconds, note)
 
