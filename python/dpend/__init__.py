@@ -33,6 +33,7 @@ from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
 from ._native import Drives, Friction, JointFriction, PivotMotion, TorqueDrive, simulate_friction
 from ._native import Scenario, load_scenario
+from ._analysis import _Result
 from ._analysis import (
     EQUILIBRIA,
     Classification,
@@ -54,6 +55,8 @@ from ._analysis import (
     poincare_map,
     power_spectrum,
 )
+from . import dask  # dpend.dask.map; dask itself is imported when that is called
+from ._map import MapResult
 
 __version__: str = _native.__version__
 
@@ -86,6 +89,7 @@ __all__ = [
     "poincare_map",
     "power_spectrum",
     "IntegrationError",
+    "MapResult",
     "OdeResult",
     "Pendulum",
     "Preset",
@@ -95,7 +99,7 @@ __all__ = [
 ]
 
 
-class OdeResult(dict):
+class OdeResult(_Result):
     """The result of `dpend.simulate`, as SciPy's `solve_ivp` returns it.
 
     A dict whose keys are also attributes: `t` (n,), `y` (4, n),
@@ -109,24 +113,6 @@ class OdeResult(dict):
         ([0.0, 0.5, 1.0], True, 0)
     """
 
-    def __getattr__(self, name: str):
-        try:
-            return self[name]
-        except KeyError as e:
-            raise AttributeError(name) from e
-
-    def __setattr__(self, name: str, value) -> None:
-        self[name] = value
-
-    def __dir__(self):
-        return list(self.keys())
-
-    def __repr__(self) -> str:
-        if not self:
-            return self.__class__.__name__ + "()"
-        width = max(map(len, self.keys())) + 1
-        return "\n".join(f"{k.rjust(width)}: {v!r}" for k, v in self.items())
-
 
 def simulate(pendulum, y0, t_end, **options) -> OdeResult:
     return OdeResult(_native.simulate(pendulum, y0, t_end, **options))
@@ -135,3 +121,8 @@ def simulate(pendulum, y0, t_end, **options) -> OdeResult:
 simulate.__doc__ = _native.simulate.__doc__
 simulate.__wrapped__ = _native.simulate  # type: ignore[attr-defined]
 simulate.__signature__ = _inspect.signature(_native.simulate)  # type: ignore[attr-defined]
+
+
+# `dpend.map` is bound here but kept out of __all__: `from dpend import *`
+# would shadow the builtin `map`.
+from ._map import map  # noqa: E402,A001

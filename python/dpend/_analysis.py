@@ -52,7 +52,7 @@ class _Result(dict):
     def __repr__(self) -> str:
         if not self:
             return self.__class__.__name__ + "()"
-        width = max(map(len, self.keys())) + 1
+        width = max(len(k) for k in self.keys()) + 1
         return "\n".join(f"{k.rjust(width)}: {v!r}" for k, v in self.items())
 
 

@@ -9,6 +9,7 @@ mod analysis;
 mod convert;
 mod error;
 mod hybrid;
+mod map;
 mod model;
 mod run;
 mod scenario;
@@ -36,5 +37,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<scenario::PyScenario>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
     analysis::register(m)?;
+    m.add_function(wrap_pyfunction!(map::map, m)?)?;
+    m.add_function(wrap_pyfunction!(map::npy_sha256, m)?)?;
     Ok(())
 }
