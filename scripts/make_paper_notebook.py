@@ -194,5 +194,23 @@ for d, e in zip(err.deflections, err.error):
     ax.semilogy(err.t[1:], e[1:], label=f"{np.degrees(d):.0f}°")
 ax.set(xlabel="t (s)", ylabel="|θ nonlinear − θ linear| (rad)", title="error of the linear model"); ax.legend(title="deflection", fontsize=8)
 """)
+
+md("""
+## A flip map
+
+The time until either link first flips over (|θ| passes π), over a grid of
+starts from rest: 200 × 200 pendulums integrated at once (SIMD lanes on
+every core), bit for bit the array `dpend map flip` writes.
+""")
+code("""
+fm = dpend.map("flip", x=("theta1", -np.pi, np.pi, 200), y=("theta2", -np.pi, np.pi, 200), t_end=20.0)
+fig, ax = plt.subplots(figsize=(6.4, 5.2))
+# Starts on the edges (|θ| = π) count as flipped at t = 0: clip for the log scale.
+im = ax.imshow(np.clip(fm.values, 0.3, None), origin="lower", extent=(fm.x[0], fm.x[-1], fm.y[0], fm.y[-1]),
+               norm=matplotlib.colors.LogNorm(vmin=0.3, vmax=20.0), cmap="viridis", interpolation="nearest")
+fig.colorbar(im, label="time of the first flip (s); 20 = none", extend="min")
+ax.set(xlabel="θ1(0) (rad)", ylabel="θ2(0) (rad)", title="flip-time map, from rest")
+ax.grid(False)
+""")
 nb = nbf.v4.new_notebook(cells=cells, metadata={"kernelspec": {"name": "python3", "display_name": "Python 3", "language": "python"}})
 nbf.write(nb, sys.argv[1])
