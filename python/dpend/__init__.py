@@ -33,6 +33,7 @@ from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
 from ._native import Drives, Friction, JointFriction, PivotMotion, TorqueDrive, simulate_friction
 from ._native import Scenario, load_scenario
+from ._analysis import __all__ as _analysis_all
 from ._analysis import _Result
 from ._analysis import (
     EQUILIBRIA,
@@ -69,25 +70,6 @@ __all__ = [
     "TorqueDrive",
     "load_scenario",
     "simulate_friction",
-    "Classification",
-    "EQUILIBRIA",
-    "Linearization",
-    "LinearizationError",
-    "LyapunovResult",
-    "PoincareMap",
-    "PoincareResult",
-    "PowerSpectrum",
-    "classify",
-    "energy_seed",
-    "jacobian",
-    "linearization_error",
-    "linearize",
-    "linearize_all",
-    "linerr",
-    "lyapunov",
-    "poincare",
-    "poincare_map",
-    "power_spectrum",
     "IntegrationError",
     "MapResult",
     "OdeResult",
@@ -96,7 +78,7 @@ __all__ = [
     "preset",
     "presets",
     "simulate",
-]
+] + _analysis_all
 
 
 class OdeResult(_Result):

@@ -69,6 +69,18 @@ pub struct RunConfig {
 /// A [`UsageError`] that names the offending field and its allowed range.
 pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
     let l = layered(&args.scenario.sources(&args.solver))?;
+    resolve_layers(&l, &args.friction)
+}
+
+/// [`resolve`] from layers already made (the Python package's scenario
+/// given as text), with the friction and drive flags `friction`.
+///
+/// # Errors
+/// As [`resolve`].
+pub fn resolve_layers(
+    l: &crate::scenario::Layered,
+    friction: &crate::args::FrictionArgs,
+) -> Result<RunConfig, UsageError> {
     let pendulum = l.pendulum()?;
     let y0 = l.initial_state(&pendulum)?;
     let t_end = l.t_end(true, 10.0)?;
@@ -89,7 +101,7 @@ pub fn resolve(args: &SimulateArgs) -> Result<RunConfig, UsageError> {
             ));
         }
     }
-    let forces = l.forces(&args.friction)?;
+    let forces = l.forces(friction)?;
     if forces.is_some() && !matches!(method, Method::Dopri5(_) | Method::Dop853(_)) {
         return usage(format!(
             "joint friction and drives need an adaptive method (--method dopri5 or dop853), not {}",

@@ -11,11 +11,9 @@ use crate::model::PyPendulum;
 use crate::simulate::Method as PyMethod;
 use dpend::hybrid::HybridPendulum;
 use dpend::ode::{Num, Output};
-use dpend_cli::args::{
-    Format, FrictionArgs, MethodArg, ModelArgs, ScenarioArgs, SolverArgs, StateArgs,
-};
+use dpend_cli::args::{Format, FrictionArgs, ModelArgs, ScenarioArgs, SolverArgs, StateArgs};
 use dpend_cli::error::UsageError;
-use dpend_cli::scenario::{layered_with, parse_scenario, start_warnings, Method, Sources};
+use dpend_cli::scenario::{layered_with, parse_scenario, Method, Sources};
 use dpend_cli::simulate::{resolve, RunConfig, SimulateArgs};
 use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::prelude::*;
@@ -28,8 +26,8 @@ fn usage(e: UsageError) -> PyErr {
 }
 
 /// `dpend_cli::simulate::resolve` for a scenario given as text (resolve
-/// reads its file from a path): the same layering and the same checks, in
-/// the same order, with the same messages.
+/// reads its file from a path): the same layering, then the CLI's own checks
+/// (`resolve_layers`).
 fn resolve_text(text: &str, name: &str, preset: Option<String>) -> Result<RunConfig, UsageError> {
     let file = parse_scenario(text, name)?;
     let (model, state, solver) = (
@@ -47,44 +45,7 @@ fn resolve_text(text: &str, name: &str, preset: Option<String>) -> Result<RunCon
             solver: &solver,
         },
     )?;
-    let pendulum = l.pendulum()?;
-    let y0 = l.initial_state(&pendulum)?;
-    let t_end = l.t_end(true, 10.0)?;
-    let dt = l.dt()?;
-    if t_end / dt > 1e9 {
-        return Err(UsageError(format!(
-            "`dt` = {} gives more than 1e9 samples over t_end = {}; choose a larger dt",
-            Num(dt),
-            Num(t_end)
-        )));
-    }
-    let method = l.method(MethodArg::Dopri5, 1e-10, true)?;
-    if let Method::Rk4(h) | Method::Gauss(h, _) = method {
-        if t_end / h > 1e10 {
-            return Err(UsageError(format!(
-                "`step` = {} needs more than 1e10 steps; choose a larger step",
-                Num(h)
-            )));
-        }
-    }
-    let forces = l.forces(&FrictionArgs::default())?;
-    if forces.is_some() && !matches!(method, Method::Dopri5(_) | Method::Dop853(_)) {
-        return Err(UsageError(format!(
-            "joint friction and drives need an adaptive method (--method dopri5 or dop853), not {}",
-            method.name()
-        )));
-    }
-    Ok(RunConfig {
-        preset: l.preset_name(),
-        warnings: start_warnings(&pendulum, &y0, l.preset_name()),
-        omega0: l.initial_velocities(),
-        pendulum,
-        forces,
-        y0,
-        t_end,
-        dt,
-        method,
-    })
+    dpend_cli::simulate::resolve_layers(&l, &FrictionArgs::default())
 }
 
 /// `dpend simulate`'s resolution of `--preset`/`--config`.

@@ -15,31 +15,8 @@ use std::cell::RefCell;
 use std::ops::ControlFlow;
 use std::sync::Mutex;
 
-/// The integrators by name, SciPy's names accepted as aliases.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Method {
-    /// Dormand–Prince 5(4).
-    Dopri5(Dopri5Options<4>),
-    /// DOP853.
-    Dop853(Dopri5Options<4>),
-    /// Classical RK4, fixed step.
-    Rk4(f64),
-    /// Gauss–Legendre, fixed step.
-    Gauss(f64, GaussOrder),
-}
-
-impl Method {
-    /// The canonical name.
-    pub fn name(&self) -> &'static str {
-        match self {
-            Method::Dopri5(_) => "dopri5",
-            Method::Dop853(_) => "dop853",
-            Method::Rk4(_) => "rk4",
-            Method::Gauss(_, GaussOrder::Four) => "gauss4",
-            Method::Gauss(..) => "gauss6",
-        }
-    }
-}
+/// The integrator with its options: the CLI's own type.
+pub use dpend_cli::scenario::Method;
 
 /// The method names `simulate` takes.
 pub const METHODS: &str = "dopri5 (alias RK45), dop853 (DOP853), rk4, gauss4 (gl4), gauss6 (gl6)";
