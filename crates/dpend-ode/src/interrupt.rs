@@ -5,8 +5,8 @@
 //! (the Python bindings, for instance) opens a [`Scope`] around the call
 //! and, when the user interrupts, calls [`request`]: every stepper's next
 //! [`Stepper::step`](crate::Stepper::step) then fails with
-//! [`OdeError::Interrupted`](crate::OdeError::Interrupted), which the
-//! analyses pass on like any other integration error. When the last open
+//! [`OdeError::Interrupted`], which the analyses pass on like any other
+//! integration error. When the last open
 //! scope closes, the request is withdrawn, so the next call runs normally.
 //!
 //! The request is process-wide on purpose: the work of one call may run on
