@@ -136,3 +136,23 @@ def test_every_public_name_is_documented_with_an_example():
         if not ok:
             missing.append(name)
     assert not missing, f"no docstring with an example: {missing}"
+
+
+@pytest.mark.parametrize("call, name", [
+    (lambda p: dpend.simulate(p, [1, 0, 0, 0], 1.0, max_steps=-1), "max_steps"),
+    (lambda p: dpend.simulate(p, [1, 0, 0, 0], 1.0, max_steps=2**70), "max_steps"),
+    (lambda p: dpend.simulate_friction(p, [1, 0, 0, 0], 1.0, max_steps=-1), "max_steps"),
+    (lambda p: dpend.simulate_friction(p, [1, 0, 0, 0], 1.0, max_switches=0), "max_switches"),
+    (lambda p: dpend.map("flip", x=("theta1", -1, 1, -5), y=("theta2", -1, 1, 4)), "N = -5"),
+])
+def test_bad_counts_are_value_errors_naming_the_argument(unit, call, name):
+    with pytest.raises(ValueError, match=name):
+        call(unit)
+
+
+def test_wrong_argument_types_say_which_argument(unit):
+    # PyO3 names the argument in a note (PEP 678; shown in tracebacks on 3.11+).
+    with pytest.raises(TypeError) as e:
+        dpend.simulate(unit, [1, 0, 0, 0], "1.0")
+    if sys.version_info >= (3, 11):
+        assert any("t_end" in n for n in getattr(e.value, "__notes__", []))

@@ -152,3 +152,15 @@ pub fn scalar_or_vec<'py>(
         Ok(PyArray1::from_vec(py, v).into_any())
     }
 }
+
+/// A count given as a Python int (taken as i128 so that a negative or huge
+/// value gets a message naming it, not an OverflowError): `min..=u64::MAX`.
+pub fn count(name: &str, v: i128, min: u64) -> PyResult<u64> {
+    match u64::try_from(v) {
+        Ok(n) if n >= min => Ok(n),
+        _ => Err(value_error(format!(
+            "invalid `{name}` = {v}: must be an integer in {min}..={}",
+            u64::MAX
+        ))),
+    }
+}

@@ -1049,11 +1049,13 @@ pub fn simulate_friction<'py>(
     velocities: bool,
     sensors: bool,
     h_max: Option<f64>,
-    max_steps: u64,
-    max_switches: u64,
+    max_steps: i128,
+    max_switches: i128,
     t0: f64,
 ) -> PyResult<Bound<'py, PyAny>> {
     let p = pendulum.inner;
+    let max_steps = crate::convert::count("max_steps", max_steps, 1)?;
+    let max_switches = crate::convert::count("max_switches", max_switches, 1)?;
     let friction = match friction.filter(|o| !o.is_none()) {
         None => Friction::default(),
         Some(o) => match o.cast::<PyFriction>() {

@@ -87,6 +87,11 @@ fn axis(obj: &Bound<'_, PyAny>, flag: &str) -> PyResult<AxisRequest> {
         return Err(shape_error());
     }
     let n: i64 = n.extract().map_err(|_| shape_error())?;
+    if n < 0 {
+        return Err(value_error(format!(
+            "`{flag}`: N = {n}: N must be in 1..={MAX_AXIS_POINTS}"
+        )));
+    }
     Ok(AxisRequest::Parts {
         name,
         from,

@@ -285,7 +285,7 @@ impl PyScenario {
                 None,
                 false,
                 h_max,
-                max_steps.unwrap_or(100_000_000),
+                i128::from(max_steps.unwrap_or(100_000_000)),
                 0.0,
             )?;
             if velocities {

@@ -221,10 +221,11 @@ pub fn simulate<'py>(
     events: Option<&Bound<'py, PyAny>>,
     velocities: bool,
     h_max: Option<f64>,
-    max_steps: u64,
+    max_steps: i128,
     t0: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = pendulum.inner;
+    let max_steps = crate::convert::count("max_steps", max_steps, 1)?;
     let m = self::method(method, rtol, atol, step, h_max, max_steps)?;
     finite("t0", t0)?;
     finite("t_end", t_end)?;
