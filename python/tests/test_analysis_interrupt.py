@@ -12,7 +12,9 @@ from pathlib import Path
 
 import pytest
 
-PACKAGE = Path(__file__).resolve().parents[1]  # python/, holding dpend/
+import dpend
+
+PACKAGE = Path(dpend.__file__).resolve().parents[1]  # the folder holding the dpend that is imported (installed or python/)
 
 LONG_CALLS = {
     # About 10^6 s of the variational equations: hours, even in a release build.

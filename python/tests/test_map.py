@@ -20,6 +20,8 @@ import pytest
 import dpend
 
 PYTHON_DIR = Path(__file__).resolve().parents[1]
+# The folder holding the dpend that is imported (installed, or python/ with PYTHONPATH).
+PKG_DIR = Path(dpend.__file__).resolve().parents[1]
 
 
 def dpend_bin() -> Path:
@@ -327,7 +329,7 @@ def test_ctrl_c_stops_a_long_map_within_a_second():
         print("finished", flush=True)
         """
     )
-    env = dict(os.environ, PYTHONPATH=str(PYTHON_DIR) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    env = dict(os.environ, PYTHONPATH=str(PKG_DIR) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
     try:
         assert p.stdout.readline().strip() == "ready"
