@@ -9,6 +9,11 @@
 //! integration error. When the last open
 //! scope closes, the request is withdrawn, so the next call runs normally.
 //!
+//! Work that returns no `Result` cannot say it was stopped: an ensemble map
+//! (`dpend_ensemble::MapSpec::compute_rows`) ends its tiles early and leaves
+//! meaningless values. Its caller checks [`requested`] before closing its
+//! scope and discards them, as the Python bindings do.
+//!
 //! The request is process-wide on purpose: the work of one call may run on
 //! any thread of a rayon pool. It stops *every* run in progress in the
 //! process, which is what an interrupt means. The check is one relaxed
