@@ -55,6 +55,18 @@ pub fn finite(name: &str, v: f64) -> PyResult<f64> {
     }
 }
 
+/// A number that must be finite and > 0 (a time, a step, a spacing).
+pub fn positive(name: &str, v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(value_error(format!(
+            "invalid `{name}` = {}: must be finite and > 0",
+            dpend::ode::Num(v)
+        )))
+    }
+}
+
 /// One state of four components.
 pub fn state4(
     py: Python<'_>,

@@ -54,7 +54,6 @@ pub fn model(e: ModelError) -> PyErr {
 }
 
 /// The exception for an analysis error.
-#[allow(dead_code)] // the analysis bindings
 pub fn analysis(py: Python<'_>, e: AnalysisError) -> PyErr {
     match e {
         AnalysisError::Ode(o) => ode(py, o),
@@ -64,7 +63,6 @@ pub fn analysis(py: Python<'_>, e: AnalysisError) -> PyErr {
 }
 
 /// The exception for a friction/drive simulation error.
-#[allow(dead_code)] // the friction bindings
 pub fn hybrid(py: Python<'_>, e: HybridError) -> PyErr {
     match e {
         HybridError::Ode(o) => ode(py, o),
@@ -76,7 +74,6 @@ pub fn hybrid(py: Python<'_>, e: HybridError) -> PyErr {
 }
 
 /// The exception for a CLI-layer (scenario file, option) error.
-#[allow(dead_code)] // the scenario bindings
 pub fn usage(e: dpend_cli::error::UsageError) -> PyErr {
     value_error(e.0)
 }

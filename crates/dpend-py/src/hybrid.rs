@@ -5,7 +5,7 @@
 //! stick–slip automaton of dpend-hybrid, with the columns `dpend simulate`
 //! writes for a run with friction or drives.
 
-use crate::convert::{finite, state4, vector};
+use crate::convert::{finite, vector};
 use crate::error::{hybrid, model, usage, value_error};
 use crate::model::PyPendulum;
 use crate::run::interruptible;
@@ -1091,20 +1091,12 @@ pub fn simulate_friction<'py>(
             Num(t0)
         )));
     }
-    let what = if velocities {
-        "(θ1, θ2, ω1, ω2)"
-    } else {
-        "(θ1, θ2, p1, p2) (velocities=False)"
-    };
-    let given = state4(py, y0, "y0", what)?;
+    let (given, canonical) = pendulum.start(py, y0, velocities)?;
     let model = hybrid_model(&p, friction, drives)?;
     let x0 = if velocities {
-        p.canonical_from_velocities(given)
-            .map_err(crate::error::model)?;
         HybridPendulum::state([given[0], given[1]], [given[2], given[3]])
     } else {
-        dpend::models::check_canonical(&given).map_err(crate::error::model)?;
-        model.state_from_canonical(&given)
+        model.state_from_canonical(&canonical)
     };
     let output = self::output(py, t_eval, dt, t0, t_end)?;
     let run = FrictionRun {
@@ -1129,46 +1121,26 @@ fn output(
     t0: f64,
     t_end: f64,
 ) -> PyResult<Output> {
-    let span = t_end - t0;
-    Ok(match (t_eval, dt) {
-        (Some(_), Some(_)) => return Err(value_error("give `t_eval` or `dt`, not both")),
-        (Some(te), None) => {
-            let ts = vector(py, te, "t_eval")?;
-            for (i, &t) in ts.iter().enumerate() {
-                if !(t >= t0 && t <= t_end) {
-                    return Err(value_error(format!(
-                        "invalid `t_eval` value {}: must lie inside [t0, t_end] = [{}, {}]",
-                        Num(t),
-                        Num(t0),
-                        Num(t_end)
-                    )));
-                }
-                if i > 0 && t < ts[i - 1] {
-                    return Err(value_error(format!(
-                        "invalid `t_eval` value {} after {}: the times must not decrease",
-                        Num(t),
-                        Num(ts[i - 1])
-                    )));
-                }
-            }
-            Output::At(ts)
-        }
-        (None, Some(d)) => {
-            if !(d.is_finite() && d > 0.0) {
+    let out = crate::simulate::output(py, t_eval, dt, t_end - t0)?;
+    // The stick-slip driver runs forward only: say so for `t_eval` here.
+    if let Output::At(ts) = &out {
+        for (i, &t) in ts.iter().enumerate() {
+            if !(t >= t0 && t <= t_end) {
                 return Err(value_error(format!(
-                    "invalid `dt` = {}: must be finite and > 0",
-                    Num(d)
+                    "invalid `t_eval` value {}: must lie inside [t0, t_end] = [{}, {}]",
+                    Num(t),
+                    Num(t0),
+                    Num(t_end)
                 )));
             }
-            if span / d > MAX_SAMPLES as f64 {
+            if i > 0 && t < ts[i - 1] {
                 return Err(value_error(format!(
-                    "`dt` = {} gives more than {MAX_SAMPLES} samples over the span {}; choose a larger dt",
-                    Num(d),
-                    Num(span)
+                    "invalid `t_eval` value {} after {}: the times must not decrease",
+                    Num(t),
+                    Num(ts[i - 1])
                 )));
             }
-            Output::Every(d)
         }
-        (None, None) => Output::Steps,
-    })
+    }
+    Ok(out)
 }

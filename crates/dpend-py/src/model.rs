@@ -40,6 +40,23 @@ fn to_canonical(p: &Pendulum, y: &[f64; 4], velocities: bool) -> PyResult<[f64; 
 }
 
 impl PyPendulum {
+    /// The start `y0` of a run, shape (4,): as given (`(θ1, θ2, ω1, ω2)`
+    /// when `velocities`, else canonical) and canonical, checked.
+    pub fn start(
+        &self,
+        py: Python<'_>,
+        y0: &Bound<'_, PyAny>,
+        velocities: bool,
+    ) -> PyResult<([f64; 4], [f64; 4])> {
+        let what = if velocities {
+            "(θ1, θ2, ω1, ω2)"
+        } else {
+            "(θ1, θ2, p1, p2) (velocities=False)"
+        };
+        let given = crate::convert::state4(py, y0, "y0", what)?;
+        Ok((given, to_canonical(&self.inner, &given, velocities)?))
+    }
+
     /// Canonical states from a (4,) or (4, n) argument.
     pub fn canonical_states(
         &self,

@@ -82,27 +82,6 @@ where
     }
 }
 
-/// [`interruptible`] for work that cannot fail.
-#[allow(dead_code)] // the map bindings
-pub fn interruptible_infallible<T, W>(py: Python<'_>, work: W) -> PyResult<T>
-where
-    T: Send,
-    W: FnOnce() -> T + Send,
-{
-    interruptible(
-        py,
-        move || Ok::<T, std::convert::Infallible>(work()),
-        |_, e| match e {},
-    )
-}
-
-/// Whether a Rust-side interrupt is pending (work that ignores steppers,
-/// such as a map's tiles, checks this after it ran).
-#[allow(dead_code)] // the map bindings
-pub fn was_interrupted() -> bool {
-    interrupt::requested()
-}
-
 /// A stepper that, every [`POLL`] of stepping, takes the GIL for a moment
 /// to let Python handle signals: a single-threaded run watched this way
 /// needs no thread of its own (the fixed cost of a call stays a few µs),

@@ -1,6 +1,6 @@
 //! `dpend.simulate`: one trajectory, the result in `solve_ivp`'s shape.
 
-use crate::convert::{columns, finite, state4, vector};
+use crate::convert::{columns, finite, positive, vector};
 use crate::error::{ode, value_error};
 use crate::model::PyPendulum;
 use crate::run::Watched;
@@ -53,15 +53,7 @@ pub fn method(
             dop853::default_options(rtol, atol)
         }
         .map_err(|e| value_error(e.to_string()))?;
-        if let Some(h) = h_max {
-            if !(h.is_finite() && h > 0.0) {
-                return Err(value_error(format!(
-                    "invalid `h_max` = {}: must be finite and > 0",
-                    dpend::ode::Num(h)
-                )));
-            }
-        }
-        o.h_max = h_max;
+        o.h_max = h_max.map(|h| positive("h_max", h)).transpose()?;
         if max_steps == 0 {
             return Err(value_error("invalid `max_steps` = 0: must be >= 1"));
         }
@@ -80,13 +72,7 @@ pub fn method(
             }
         }
         let default = if name == "rk4" { 1e-3 } else { 1e-2 };
-        let h = step.unwrap_or(default);
-        if !(h.is_finite() && h > 0.0) {
-            return Err(value_error(format!(
-                "invalid `step` = {}: must be finite and > 0",
-                dpend::ode::Num(h)
-            )));
-        }
+        let h = positive("step", step.unwrap_or(default))?;
         Ok(match name {
             "rk4" => Method::Rk4(h),
             "gauss4" | "gl4" => Method::Gauss(h, GaussOrder::Four),
@@ -149,6 +135,32 @@ pub fn drive<S: dpend::ode::System<4> + Copy>(
             sink,
         ),
     }
+}
+
+/// What a run reports: `t_eval` times, every `dt` (at most [`MAX_SAMPLES`]
+/// over `span`), or every accepted step.
+pub fn output(
+    py: Python<'_>,
+    t_eval: Option<&Bound<'_, PyAny>>,
+    dt: Option<f64>,
+    span: f64,
+) -> PyResult<Output> {
+    Ok(match (t_eval, dt) {
+        (Some(_), Some(_)) => return Err(value_error("give `t_eval` or `dt`, not both")),
+        (Some(te), None) => Output::At(vector(py, te, "t_eval")?),
+        (None, Some(d)) => {
+            let d = positive("dt", d)?;
+            if span / d > MAX_SAMPLES as f64 {
+                return Err(value_error(format!(
+                    "`dt` = {} gives more than {MAX_SAMPLES} samples over the span {}; choose a larger dt",
+                    dpend::ode::Num(d),
+                    dpend::ode::Num(span)
+                )));
+            }
+            Output::Every(d)
+        }
+        (None, None) => Output::Steps,
+    })
 }
 
 /// Most samples one call may return (3.2 GB of states).
@@ -232,41 +244,9 @@ pub fn simulate<'py>(
     if t_end == t0 {
         return Err(value_error("`t_end` must differ from `t0`"));
     }
-    let what = if velocities {
-        "(θ1, θ2, ω1, ω2)"
-    } else {
-        "(θ1, θ2, p1, p2) (velocities=False)"
-    };
-    let given = state4(py, y0, "y0", what)?;
-    let y0c = if velocities {
-        p.canonical_from_velocities(given)
-            .map_err(crate::error::model)?
-    } else {
-        dpend::models::check_canonical(&given).map_err(crate::error::model)?;
-        given
-    };
+    let (given, y0c) = pendulum.start(py, y0, velocities)?;
     let span = (t_end - t0).abs();
-    let output = match (t_eval, dt) {
-        (Some(_), Some(_)) => return Err(value_error("give `t_eval` or `dt`, not both")),
-        (Some(te), None) => Output::At(vector(py, te, "t_eval")?),
-        (None, Some(d)) => {
-            if !(d.is_finite() && d > 0.0) {
-                return Err(value_error(format!(
-                    "invalid `dt` = {}: must be finite and > 0",
-                    dpend::ode::Num(d)
-                )));
-            }
-            if span / d > MAX_SAMPLES as f64 {
-                return Err(value_error(format!(
-                    "`dt` = {} gives more than {MAX_SAMPLES} samples over the span {}; choose a larger dt",
-                    dpend::ode::Num(d),
-                    dpend::ode::Num(span)
-                )));
-            }
-            Output::Every(d)
-        }
-        (None, None) => Output::Steps,
-    };
+    let output = self::output(py, t_eval, dt, span)?;
     if let Method::Rk4(h) | Method::Gauss(h, _) = m {
         if span / h > 1e10 {
             return Err(value_error(format!(

@@ -1,7 +1,7 @@
 //! What the analysis bindings share: the integrator, the start, the
 //! Poincaré section, matrices out, and the cap on what a call may hold.
 
-use crate::convert::state4;
+use crate::convert::positive;
 use crate::error::value_error;
 use crate::model::PyPendulum;
 use dpend::analysis::poincare::{Coord, PoincareSection};
@@ -38,15 +38,8 @@ pub fn integrator(
             )))
         }
     };
-    if let Some(h) = h_max {
-        if !(h.is_finite() && h > 0.0) {
-            return Err(value_error(format!(
-                "invalid `h_max` = {}: must be finite and > 0",
-                Num(h)
-            )));
-        }
-    }
-    let max_steps = count("max_steps", max_steps)? as u64;
+    let h_max = h_max.map(|h| positive("h_max", h)).transpose()?;
+    let max_steps = crate::convert::count("max_steps", max_steps.into(), 1)?;
     let i = Integrator {
         method,
         rtol: rtol.unwrap_or(default_tol),
@@ -61,11 +54,8 @@ pub fn integrator(
 /// A count given as a Python int: at least 1 (a negative int is a
 /// ValueError here, not the OverflowError of an unsigned argument).
 pub fn count(name: &str, v: i64) -> PyResult<usize> {
-    if v >= 1 {
-        Ok(v as usize)
-    } else {
-        Err(value_error(format!("invalid `{name}` = {v}: must be >= 1")))
-    }
+    let n = crate::convert::count(name, v.into(), 1)?;
+    usize::try_from(n).map_err(|_| value_error(format!("invalid `{name}` = {v}: too large")))
 }
 
 /// The canonical start from `y0`: `(θ1, θ2, ω1, ω2)` when `velocities`,
@@ -76,25 +66,7 @@ pub fn start(
     y0: &Bound<'_, PyAny>,
     velocities: bool,
 ) -> PyResult<[f64; 4]> {
-    let what = if velocities {
-        "(θ1, θ2, ω1, ω2)"
-    } else {
-        "(θ1, θ2, p1, p2)"
-    };
-    let y = state4(py, y0, "y0", what)?;
-    if let Some(v) = y.iter().find(|v| !v.is_finite()) {
-        return Err(value_error(format!(
-            "invalid `y0` = {y:?}: every component must be finite (got {})",
-            Num(*v)
-        )));
-    }
-    if velocities {
-        p.inner
-            .canonical_from_velocities(y)
-            .map_err(crate::error::model)
-    } else {
-        Ok(y)
-    }
+    Ok(p.start(py, y0, velocities)?.1)
 }
 
 /// A state as the caller asked for them: `(θ1, θ2, ω1, ω2)` or canonical.

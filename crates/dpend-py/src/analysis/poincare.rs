@@ -54,17 +54,6 @@ fn put_crossings(
     Ok(())
 }
 
-fn positive_time(name: &str, v: f64) -> PyResult<f64> {
-    if v.is_finite() && v > 0.0 {
-        Ok(v)
-    } else {
-        Err(value_error(format!(
-            "invalid `{name}` = {}: must be finite and > 0",
-            dpend::ode::Num(v)
-        )))
-    }
-}
-
 /// The crossings of one orbit with a Poincaré section (`dpend poincare`).
 ///
 /// The section is the surface `section = value` in state space, crossed in
@@ -133,7 +122,7 @@ pub fn poincare<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = *pendulum;
     let y = start(py, &p, y0, velocities)?;
-    positive_time("t_end", t_end)?;
+    crate::convert::positive("t_end", t_end)?;
     let sec = self::section(section, value, direction, modulo, projection, wrap)?;
     let solver = integrator(method, rtol, atol, h_max, max_steps, 1e-11)?;
     let max_crossings = match max_crossings {
@@ -278,7 +267,7 @@ pub fn poincare_map<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = *pendulum;
     finite("energy", energy)?;
-    positive_time("t_end", t_end)?;
+    crate::convert::positive("t_end", t_end)?;
     let max_crossings = count("max_crossings", max_crossings)?;
     let sec = self::section(section, value, direction, modulo, projection, wrap)?;
     let solver = integrator(method, rtol, atol, h_max, max_steps, 1e-11)?;
