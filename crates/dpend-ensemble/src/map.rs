@@ -5,7 +5,7 @@
 
 use crate::engine::{self, Member, Method, Options, Quantity};
 use dpend_analysis::poincare::{energy_seed, Coord, PoincareSection};
-use dpend_models::{Link, ModelError, ModelKind, Pendulum};
+use dpend_models::{ModelError, ModelKind, Pendulum};
 use std::ops::Range;
 
 /// The most crossings per orbit of a fixed-energy map.
@@ -108,19 +108,10 @@ pub fn with_param(base: &Pendulum, param: Param, v: f64) -> Result<Pendulum, Mod
     match base.kind() {
         ModelKind::PointMass => Pendulum::point_masses(a.m, b.m, a.l, b.l, g),
         ModelKind::Rods => Pendulum::rods(a.m, b.m, a.l, b.l, g),
-        ModelKind::Rigid => Pendulum::rigid(
-            Link {
-                c: a.c,
-                i: a.i,
-                ..a
-            },
-            Link {
-                c: b.c,
-                i: b.i,
-                ..b
-            },
-            g,
-        ),
+        ModelKind::Rigid => Pendulum::rigid(a, b, g),
+        ModelKind::Rig => {
+            Pendulum::general(a, b, g, base.rotors()).map(|p| p.described_as(ModelKind::Rig))
+        }
     }
 }
 

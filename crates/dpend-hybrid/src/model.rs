@@ -84,12 +84,12 @@ pub struct Eval {
 /// absolute angles, `DESIGN.md` §1), the joint-space form is
 ///
 /// ```text
-///   A v̇ = f + λ,   A = Bᵀ⁻¹ M B⁻¹ = [[J1 + J2 + 2K cos φ2, J2 + K cos φ2],
-///                                     [J2 + K cos φ2,       J2          ]],
+///   A v̇ = f + λ,   A = Bᵀ⁻¹ M B⁻¹ = [[J1 + J2 + 2(K cos φ2 + C), J2 + K cos φ2 + C],
+///                                     [J2 + K cos φ2 + C,         J2              ]],
 ///   f = (F1 + F2 + τ1, F2 + τ2),   B⁻¹ = [[1, 0], [1, 1]]  (ω = B⁻¹ v)
 /// ```
 ///
-/// where `τ_j` are the known joint torques (drive plus, when slipping,
+/// (`C` the rotors' constant coupling, [`dpend_models::Rotors`]), where `τ_j` are the known joint torques (drive plus, when slipping,
 /// friction `−b v − τk sign`) and `λ_j` the constraint torques of stuck
 /// joints (zero for slipping ones). A stuck joint `k` adds `v̇_k = 0`, so
 /// `λ_k = Σ_j A_kj v̇_j − f_k`.
@@ -104,6 +104,7 @@ pub struct HybridPendulum {
     j1: f64,
     j2: f64,
     k: f64,
+    c0: f64,
     s1: f64,
     s2: f64,
     g: f64,
@@ -122,17 +123,14 @@ impl HybridPendulum {
             d.validate()?;
         }
         let [a, b] = *p.links();
-        let pendulum = Pendulum::rigid(a, b, p.g()).map_err(|_| DriveError::InvalidParameter {
-            field: "pendulum",
-            value: f64::NAN,
-            allowed: "must be a valid pendulum",
-        })?;
+        let pendulum = p.bare();
         let [j1, j2, k, _, _] = p.coefficients();
         Ok(Self {
             pendulum,
             j1,
             j2,
             k,
+            c0: p.coupling(),
             s1: a.m * a.c + b.m * a.l,
             s2: b.m * b.c,
             g: p.g(),
@@ -191,7 +189,8 @@ impl HybridPendulum {
         let [t1, t2] = Self::angles(x);
         let [w1, w2] = Self::omegas(x);
         let c = x[1].cos();
-        let kin = 0.5 * (self.j1 * w1 * w1 + 2.0 * self.k * c * w1 * w2 + self.j2 * w2 * w2);
+        let kin =
+            0.5 * (self.j1 * w1 * w1 + 2.0 * (self.k * c + self.c0) * w1 * w2 + self.j2 * w2 * w2);
         kin - self.g * (self.s1 * t1.cos() + self.s2 * t2.cos())
     }
 
@@ -202,6 +201,7 @@ impl HybridPendulum {
         let coulomb = match self.friction.law {
             FrictionLaw::Exact => -p.kinetic() * mode.sign(),
             FrictionLaw::Smooth { width } => -p.kinetic() * (v / width).tanh(),
+            FrictionLaw::Atan { sharpness } => -p.kinetic() * (sharpness * v).atan(),
         };
         coulomb - p.damping() * v
     }
@@ -230,7 +230,11 @@ impl HybridPendulum {
         let f1 = ks * w2 * w2 - self.g * self.s1 * s1 + qp[0];
         let f2 = -ks * w1 * w1 - self.g * self.s2 * s2 + qp[1];
         (
-            [self.j1 + self.j2 + 2.0 * kc, self.j2 + kc, self.j2],
+            [
+                self.j1 + self.j2 + 2.0 * (kc + self.c0),
+                self.j2 + kc + self.c0,
+                self.j2,
+            ],
             [f1, f2],
             qp,
         )

@@ -30,6 +30,22 @@ pub enum ModelError {
         /// `m2 c2² + I2`.
         j2: f64,
     },
+    /// The mass matrix is not positive definite at every angle (parameters
+    /// with a negative inertia about a centre of mass, or large rotors).
+    #[error(
+        "mass matrix not positive definite at every angle: J1 = {j1:e}, J2 = {j2:e} and the largest \
+         coupling |K| + |C| = {coupling:e} need J1 > 0, J2 > 0 and J1 J2 > (|K| + |C|)²; check the \
+         inertias (about the joints, or about the centres of mass as the file says) and the rotor \
+         inertia"
+    )]
+    Indefinite {
+        /// `J1` (absolute angles, with rotor terms).
+        j1: f64,
+        /// `J2`.
+        j2: f64,
+        /// `|K| + |C|`.
+        coupling: f64,
+    },
     /// A state component is not finite.
     #[error("invalid state `{field}` = {}: must be a finite number", dpend_ode::Num(*.value))]
     InvalidState {

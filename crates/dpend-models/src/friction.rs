@@ -166,6 +166,13 @@ pub enum FrictionLaw {
         /// Velocity scale of the tanh, rad/s (> 0).
         width: f64,
     },
+    /// The lab rig's smooth law (`docs/rig.md`): the Coulomb torque is
+    /// `−kinetic · atan(sharpness · v)`, so it saturates at `π/2 · kinetic`
+    /// (the rig's `cf` is `kinetic`), and joints never stick.
+    Atan {
+        /// The factor `k` in `atan(k v)`, s/rad (> 0; the rig uses 100).
+        sharpness: f64,
+    },
 }
 
 /// Friction in both joints and the law that applies it.
@@ -201,6 +208,25 @@ impl Friction {
         }
         Ok(Self {
             law: FrictionLaw::Smooth { width },
+            ..self
+        })
+    }
+
+    /// The lab rig's law `atan(sharpness · v)` instead.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] naming `coulomb_sharpness` unless it
+    /// is finite and > 0.
+    pub fn atan(self, sharpness: f64) -> Result<Self, ModelError> {
+        if !(sharpness.is_finite() && sharpness > 0.0) {
+            return Err(ModelError::InvalidParameter {
+                field: "coulomb_sharpness",
+                value: sharpness,
+                allowed: "must be a finite number > 0",
+            });
+        }
+        Ok(Self {
+            law: FrictionLaw::Atan { sharpness },
             ..self
         })
     }

@@ -75,24 +75,25 @@ impl ForcesJacobian for NoForces {
 impl<F: ForcesJacobian> Jacobian<4> for Pendulum<F> {
     fn jacobian(&self, t: f64, y: &[f64; 4]) -> [[f64; 4]; 4] {
         let [j1, j2, k, g1, g2] = self.coefficients();
-        let [a, b] = *self.links();
-        // J1 J2 − K², free of cancellation (as in `Pendulum::rigid`).
-        let det0 = (a.i + a.m * a.c * a.c) * j2 + b.m * a.l * a.l * b.i;
+        let (det0, c0) = (self.det0(), self.coupling());
         let (s1, c1) = y[0].sin_cos();
         let (s2, c2) = y[1].sin_cos();
         let s = s1 * c2 - c1 * s2;
         let c = c1 * c2 + s1 * s2;
         let (p1, p2) = (y[2], y[3]);
-        let inv = 1.0 / (det0 + k * k * s * s);
-        let w1 = (j2 * p1 - k * c * p2) * inv;
-        let w2 = (j1 * p2 - k * c * p1) * inv;
-        let ddet = 2.0 * k * k * s * c;
+        // M12 = K cos Δ + C; det = J1 J2 − M12².
+        let m12 = k * c + c0;
+        let inv = 1.0 / (det0 + k * k * s * s - c0 * (m12 + k * c));
+        let w1 = (j2 * p1 - m12 * p2) * inv;
+        let w2 = (j1 * p2 - m12 * p1) * inv;
+        // ∂det/∂Δ = 2 M12 K sin Δ; ∂M12/∂Δ = −K sin Δ.
+        let ddet = 2.0 * m12 * k * s;
         let dw1 = (k * s * p2 - w1 * ddet) * inv;
         let dw2 = (k * s * p1 - w2 * ddet) * inv;
         // ∂ω/∂y, rows ω1, ω2.
         let w = [
-            [dw1, -dw1, j2 * inv, -k * c * inv],
-            [dw2, -dw2, -k * c * inv, j1 * inv],
+            [dw1, -dw1, j2 * inv, -m12 * inv],
+            [dw2, -dw2, -m12 * inv, j1 * inv],
         ];
         let dd = [1.0, -1.0, 0.0, 0.0];
         let fd = self.forces().force_derivatives(t, y, [w1, w2]);

@@ -11,7 +11,9 @@
 //!   momenta and angular velocities;
 //! - [`GeneralizedForces`]: the hook for friction and drives ([`NoForces`]
 //!   by default, at no cost);
-//! - [`presets`]: the paper's runs and the benchmark problem.
+//! - [`presets`]: the paper's runs and the benchmark problem;
+//! - [`RigParams`]: a lab rig's identified parameters (inertias about the
+//!   joints, motor [`Rotors`], the `atan` Coulomb law, torque limits).
 //!
 //! The equations are those of `Pendulum`'s documentation, which correct the
 //! errors of the seed paper's eq. 18–20, 26, 28, 31 and 34.
@@ -24,6 +26,7 @@ pub mod friction;
 pub mod jacobian;
 pub mod pendulum;
 pub mod presets;
+pub mod rig;
 pub mod trig;
 
 pub use damping::ViscousDamping;
@@ -33,6 +36,7 @@ pub use forces::{GeneralizedForces, NoForces};
 pub use friction::{Friction, FrictionLaw, Joint, JointFriction};
 pub use jacobian::{ForceDerivatives, ForcesJacobian};
 pub use pendulum::{
-    check_canonical, Energy, Equilibrium, Link, ModelKind, Pendulum, Positions, DEFAULT_G,
+    check_canonical, Energy, Equilibrium, Link, ModelKind, Pendulum, Positions, Rotors, DEFAULT_G,
 };
 pub use presets::{preset, ModelSpec, Preset, Start, PRESETS};
+pub use rig::{RigParams, RIG_COULOMB_SHARPNESS, RIG_KEYS};

@@ -39,6 +39,49 @@ impl Link {
     }
 }
 
+/// Motor rotors geared to the joints, as on a lab rig built from two motors.
+///
+/// The shoulder motor sits on the ground and its rotor turns at `gear · v1`;
+/// the elbow motor is carried by link 1 and its rotor turns at
+/// `v1 − gear · v2` against the ground (`v1 = ω1`, `v2 = ω2 − ω1` the joint
+/// velocities). Their kinetic energy `½ vᵀ R v` adds the constant joint-space
+/// matrix
+///
+/// ```text
+///   R = inertia · [[gear² + 1, −gear], [−gear, gear²]]
+/// ```
+///
+/// to the mass matrix: exactly the `gr² Ir + Ir`, `−gr Ir` and `gr² Ir`
+/// terms of the rig's model (`docs/rig.md`). In absolute angles that is
+/// `ΔJ1 = (2 gear² + 2 gear + 1) inertia`, `ΔJ2 = gear² inertia` and a
+/// constant coupling `C = −(gear² + gear) inertia` beside `K cos Δ`.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct Rotors {
+    /// Rotor inertia of each motor, kg m² (>= 0).
+    pub inertia: f64,
+    /// Gear ratio (finite).
+    pub gear: f64,
+}
+
+impl Rotors {
+    /// No rotors.
+    pub const NONE: Rotors = Rotors {
+        inertia: 0.0,
+        gear: 0.0,
+    };
+
+    /// `(ΔJ1, ΔJ2, C)`: what the rotors add to the absolute-angle mass
+    /// matrix `[[J1, K cos Δ + C], [K cos Δ + C, J2]]`.
+    pub fn absolute_terms(&self) -> [f64; 3] {
+        let (ir, gr) = (self.inertia, self.gear);
+        [
+            (2.0 * gr * gr + 2.0 * gr + 1.0) * ir,
+            gr * gr * ir,
+            -(gr * gr + gr) * ir,
+        ]
+    }
+}
+
 /// How a [`Pendulum`] was described (for output and display).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ModelKind {
@@ -48,6 +91,9 @@ pub enum ModelKind {
     Rods,
     /// General rigid links.
     Rigid,
+    /// A lab rig's parameters: inertias about the joints, motor rotors
+    /// ([`Pendulum::general`]; `dpend-models::rig`).
+    Rig,
 }
 
 impl ModelKind {
@@ -57,6 +103,7 @@ impl ModelKind {
             ModelKind::PointMass => "point-mass",
             ModelKind::Rods => "rods",
             ModelKind::Rigid => "rigid",
+            ModelKind::Rig => "rig",
         }
     }
 }
@@ -67,23 +114,29 @@ impl ModelKind {
 /// (Δ = θ1 − θ2) every such pendulum has
 ///
 /// ```text
-///   T = ½ (J1 ω1² + 2 K cos Δ ω1 ω2 + J2 ω2²),    V = −(G1 cos θ1 + G2 cos θ2)
+///   T = ½ (J1 ω1² + 2 (K cos Δ + C) ω1 ω2 + J2 ω2²),    V = −(G1 cos θ1 + G2 cos θ2)
 ///   J1 = I1 + m1 c1² + m2 l1²,  J2 = I2 + m2 c2²,  K = m2 l1 c2,
-///   G1 = g (m1 c1 + m2 l1),     G2 = g m2 c2.
+///   G1 = g (m1 c1 + m2 l1),     G2 = g m2 c2,
 /// ```
+///
+/// where `C = 0` and the [`Rotors`] terms are absent unless the pendulum has
+/// motor rotors ([`Pendulum::general`]).
 ///
 /// The state is `y = (θ1, θ2, p1, p2)` with the canonical momenta
 /// `p = M(Δ) ω`, and Hamilton's equations are
 ///
 /// ```text
-///   det = J1 J2 − K² cos² Δ = (J1 J2 − K²) + K² sin² Δ
+///   det = J1 J2 − K² cos² Δ = (J1 J2 − K²) + K² sin² Δ       (C = 0)
 ///   ω1 = (J2 p1 − K cos Δ p2) / det,     ω2 = (J1 p2 − K cos Δ p1) / det
 ///   ṗ1 = −K ω1 ω2 sin Δ − G1 sin θ1 + Q1,   ṗ2 = +K ω1 ω2 sin Δ − G2 sin θ2 + Q2
 /// ```
 ///
 /// with generalised forces `Q` from `F` ([`NoForces`] by default). The
 /// determinant is evaluated in the second form, with `J1 J2 − K²` computed
-/// without cancellation as `(I1 + m1 c1²)(I2 + m2 c2²) + m2 l1² I2`.
+/// without cancellation as `(I1 + m1 c1²)(I2 + m2 c2²) + m2 l1² I2`. With
+/// rotors, `K cos Δ` becomes `K cos Δ + C` in both lines and
+/// `det = (J1 J2 − K²) + K² sin² Δ − C (2 K cos Δ + C)`; the momentum
+/// equations do not change (`C` is constant).
 ///
 /// One evaluation of the right-hand side costs two `sin_cos` (of θ1 and θ2;
 /// sin Δ and cos Δ follow from the difference identities), one division and
@@ -107,6 +160,8 @@ pub struct Pendulum<F = NoForces> {
     g1: f64,
     g2: f64,
     det0: f64,
+    c0: f64,
+    rotors: Rotors,
     forces: F,
 }
 
@@ -162,12 +217,34 @@ impl Pendulum<NoForces> {
     /// positive, a negative inertia, a non-finite value or a negative `g`;
     /// [`ModelError::Singular`] when the mass matrix is singular at some angle.
     pub fn rigid(link1: Link, link2: Link, g: f64) -> Result<Self, ModelError> {
+        check("i1", link1.i, false)?;
+        check("i2", link2.i, false)?;
+        let p = Self::general(link1, link2, g, Rotors::NONE)?;
+        Ok(Self {
+            kind: ModelKind::Rigid,
+            ..p
+        })
+    }
+
+    /// General links with motor rotors: the form a lab rig's identified
+    /// parameters take. Unlike [`Pendulum::rigid`], a link's inertia about
+    /// its centre of mass may be negative (an identified parameter set need
+    /// not be a physically consistent rigid body): anything whose mass matrix
+    /// is positive definite at every angle is accepted, and
+    /// [`Pendulum::warnings`] says what is unphysical about it.
+    ///
+    /// # Errors
+    /// [`ModelError::InvalidParameter`] for a mass or length that is not
+    /// positive, a non-finite value, a negative `g` or rotor inertia;
+    /// [`ModelError::Singular`] or [`ModelError::Indefinite`] when the mass
+    /// matrix is singular or indefinite at some angle.
+    pub fn general(link1: Link, link2: Link, g: f64, rotors: Rotors) -> Result<Self, ModelError> {
         let [a, b] = [link1, link2];
         check("m1", a.m, true)?;
         check("m2", b.m, true)?;
         check("l1", a.l, true)?;
         check("l2", b.l, true)?;
-        for (f, v) in [("c1", a.c), ("c2", b.c)] {
+        for (f, v) in [("c1", a.c), ("c2", b.c), ("i1", a.i), ("i2", b.i)] {
             if !v.is_finite() {
                 return Err(ModelError::InvalidParameter {
                     field: f,
@@ -176,30 +253,70 @@ impl Pendulum<NoForces> {
                 });
             }
         }
-        check("i1", a.i, false)?;
-        check("i2", b.i, false)?;
         check("g", g, false)?;
+        check("rotor_inertia", rotors.inertia, false)?;
+        if !rotors.gear.is_finite() {
+            return Err(ModelError::InvalidParameter {
+                field: "gear_ratio",
+                value: rotors.gear,
+                allowed: "must be a finite number",
+            });
+        }
+        let [dj1, dj2, c0] = rotors.absolute_terms();
         let inner = a.i + a.m * a.c * a.c;
-        let j2 = b.i + b.m * b.c * b.c;
-        let j1 = inner + b.m * a.l * a.l;
+        let j2 = b.i + b.m * b.c * b.c + dj2;
+        let j1 = inner + b.m * a.l * a.l + dj1;
         let k = b.m * a.l * b.c;
-        // J1 J2 − K², free of cancellation.
-        let det0 = inner * j2 + b.m * a.l * a.l * b.i;
-        if det0.is_nan() || det0 <= 1e-12 * j1 * j2 || j2 <= 0.0 {
-            return Err(ModelError::Singular { inner, i2: b.i, j2 });
+        // J1 J2 − K², free of cancellation: (inner + ΔJ1) J2 + m2 l1² (I2 + ΔJ2).
+        let det0 = if rotors == Rotors::NONE {
+            inner * j2 + b.m * a.l * a.l * b.i
+        } else {
+            (inner + dj1) * j2 + b.m * a.l * a.l * (b.i + dj2)
+        };
+        let ok = |d: f64| d.is_finite() && d > 1e-12 * j1 * j2 && j2 > 0.0 && j1 > 0.0;
+        if !ok(det0) {
+            return Err(if c0 == 0.0 && a.i >= 0.0 && b.i >= 0.0 {
+                ModelError::Singular { inner, i2: b.i, j2 }
+            } else {
+                ModelError::Indefinite {
+                    j1,
+                    j2,
+                    coupling: k.abs() + c0.abs(),
+                }
+            });
+        }
+        // The smallest determinant over Δ: J1 J2 − (|K| + |C|)².
+        let det_min = det0 - c0 * c0 - 2.0 * (k * c0).abs();
+        if c0 != 0.0 && !ok(det_min) {
+            return Err(ModelError::Indefinite {
+                j1,
+                j2,
+                coupling: k.abs() + c0.abs(),
+            });
         }
         Ok(Self {
             links: [a, b],
             g,
-            kind: ModelKind::Rigid,
+            kind: if rotors == Rotors::NONE && a.i >= 0.0 && b.i >= 0.0 {
+                ModelKind::Rigid
+            } else {
+                ModelKind::Rig
+            },
             j1,
             j2,
             k,
             g1: g * (a.m * a.c + b.m * a.l),
             g2: g * b.m * b.c,
             det0,
+            c0,
+            rotors,
             forces: NoForces,
         })
+    }
+
+    /// The same parameters described as `kind` (for output only).
+    pub fn described_as(self, kind: ModelKind) -> Self {
+        Self { kind, ..self }
     }
 }
 
@@ -216,8 +333,71 @@ impl<F> Pendulum<F> {
             g1: self.g1,
             g2: self.g2,
             det0: self.det0,
+            c0: self.c0,
+            rotors: self.rotors,
             forces,
         }
+    }
+
+    /// The same pendulum without its generalised forces.
+    pub fn bare(&self) -> Pendulum {
+        Pendulum {
+            links: self.links,
+            g: self.g,
+            kind: self.kind,
+            j1: self.j1,
+            j2: self.j2,
+            k: self.k,
+            g1: self.g1,
+            g2: self.g2,
+            det0: self.det0,
+            c0: self.c0,
+            rotors: self.rotors,
+            forces: NoForces,
+        }
+    }
+
+    /// The motor rotors ([`Rotors::NONE`] unless built by [`Pendulum::general`]).
+    pub fn rotors(&self) -> Rotors {
+        self.rotors
+    }
+
+    /// The constant coupling `C` of the mass matrix (0 without rotors).
+    pub fn coupling(&self) -> f64 {
+        self.c0
+    }
+
+    /// `J1 J2 − K²`, as the right-hand side uses it.
+    pub fn det0(&self) -> f64 {
+        self.det0
+    }
+
+    /// The mass matrix `[[J1, K cos Δ + C], [K cos Δ + C, J2]]` at `Δ = θ1 − θ2`
+    /// (absolute angles; `p = M ω`).
+    pub fn mass_matrix(&self, delta: f64) -> [[f64; 2]; 2] {
+        let m12 = self.k * delta.cos() + self.c0;
+        [[self.j1, m12], [m12, self.j2]]
+    }
+
+    /// What is unphysical about the parameters, in words (empty for a
+    /// consistent rigid body): a negative inertia of a link about its centre
+    /// of mass.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for (n, l) in self.links.iter().enumerate() {
+            if l.i < 0.0 {
+                out.push(format!(
+                    "link {}'s inertia about its centre of mass is negative ({} kg m² = the \
+                     inertia about the joint minus m{} r{}²): not a physical rigid body, but its \
+                     mass matrix is positive definite, so it is simulated as given",
+                    n + 1,
+                    dpend_ode::Num(l.i),
+                    n + 1,
+                    n + 1
+                ));
+            }
+        }
+        out
     }
 
     /// The two links.
@@ -266,7 +446,12 @@ impl<F> Pendulum<F> {
     fn velocities_with(&self, sd: f64, cd: f64, p1: f64, p2: f64) -> [f64; 2] {
         let kc = self.k * cd;
         let ks = self.k * sd;
-        let inv = 1.0 / madd(ks, ks, self.det0);
+        let (kc, inv) = if self.c0 == 0.0 {
+            (kc, 1.0 / madd(ks, ks, self.det0))
+        } else {
+            let m12 = kc + self.c0;
+            (m12, 1.0 / (madd(ks, ks, self.det0) - self.c0 * (m12 + kc)))
+        };
         [
             madd(self.j2, p1, -(kc * p2)) * inv,
             madd(self.j1, p2, -(kc * p1)) * inv,
@@ -276,7 +461,7 @@ impl<F> Pendulum<F> {
     /// Canonical momenta `(p1, p2)` at angles `θ1, θ2` and velocities `ω1, ω2`.
     #[inline]
     pub fn momenta(&self, theta1: f64, theta2: f64, omega1: f64, omega2: f64) -> [f64; 2] {
-        let kc = self.k * (theta1 - theta2).cos();
+        let kc = self.k * (theta1 - theta2).cos() + self.c0;
         [
             self.j1 * omega1 + kc * omega2,
             kc * omega1 + self.j2 * omega2,

@@ -120,7 +120,10 @@ fn joint_friction(joint: Joint, obj: Option<&Bound<'_, PyAny>>) -> PyResult<Join
 /// The law is exact stick–slip (joints lock and unlock at located events)
 /// unless `smooth_width` (rad/s, > 0) is given: then the Coulomb torque is
 /// `−kinetic·tanh(v/smooth_width)` and no joint sticks (the breakaway
-/// torque is ignored), as the CLI's `--smooth-friction WIDTH`.
+/// torque is ignored), as the CLI's `--smooth-friction WIDTH`; or unless
+/// `atan_sharpness` (s/rad, > 0) is given: the lab rig's law
+/// `−kinetic·atan(atan_sharpness·v)` (saturating at π/2·kinetic), as the
+/// CLI's `--atan-friction K` and a rig parameter file.
 ///
 /// Example:
 ///     >>> f = dpend.Friction(shoulder=dpend.JointFriction(0.05, 1.4, 2.0),
@@ -137,20 +140,27 @@ pub struct PyFriction {
 #[pymethods]
 impl PyFriction {
     #[new]
-    #[pyo3(signature = (shoulder=None, elbow=None, *, smooth_width=None))]
+    #[pyo3(signature = (shoulder=None, elbow=None, *, smooth_width=None, atan_sharpness=None))]
     fn new(
         shoulder: Option<&Bound<'_, PyAny>>,
         elbow: Option<&Bound<'_, PyAny>>,
         smooth_width: Option<f64>,
+        atan_sharpness: Option<f64>,
     ) -> PyResult<Self> {
         let f = Friction::exact(
             joint_friction(Joint::Shoulder, shoulder)?,
             joint_friction(Joint::Elbow, elbow)?,
         );
         Ok(Self {
-            inner: match smooth_width {
-                Some(w) => f.smooth(w).map_err(model)?,
-                None => f,
+            inner: match (smooth_width, atan_sharpness) {
+                (Some(_), Some(_)) => {
+                    return Err(pyo3::exceptions::PyValueError::new_err(
+                        "give at most one of `smooth_width` and `atan_sharpness`",
+                    ))
+                }
+                (Some(w), None) => f.smooth(w).map_err(model)?,
+                (None, Some(k)) => f.atan(k).map_err(model)?,
+                (None, None) => f,
             },
         })
     }
@@ -172,15 +182,24 @@ impl PyFriction {
     #[getter]
     fn smooth_width(&self) -> Option<f64> {
         match self.inner.law {
-            FrictionLaw::Exact => None,
             FrictionLaw::Smooth { width } => Some(width),
+            _ => None,
+        }
+    }
+    /// The rig law's sharpness k in atan(k v) (s/rad), or None.
+    #[getter]
+    fn atan_sharpness(&self) -> Option<f64> {
+        match self.inner.law {
+            FrictionLaw::Atan { sharpness } => Some(sharpness),
+            _ => None,
         }
     }
     fn __repr__(&self) -> String {
-        let smooth = self
-            .smooth_width()
-            .map(|w| format!(", smooth_width={}", Num(w)))
-            .unwrap_or_default();
+        let smooth = match self.inner.law {
+            FrictionLaw::Exact => String::new(),
+            FrictionLaw::Smooth { width } => format!(", smooth_width={}", Num(width)),
+            FrictionLaw::Atan { sharpness } => format!(", atan_sharpness={}", Num(sharpness)),
+        };
         format!(
             "Friction(shoulder={}, elbow={}{smooth})",
             self.shoulder().__repr__(),
@@ -192,6 +211,7 @@ impl PyFriction {
         let f = slf.get();
         let kw = PyDict::new(py);
         kw.set_item("smooth_width", f.smooth_width())?;
+        kw.set_item("atan_sharpness", f.atan_sharpness())?;
         let partial = py
             .import("functools")?
             .getattr("partial")?

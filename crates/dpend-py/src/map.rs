@@ -196,15 +196,22 @@ fn section_arg(obj: &Bound<'_, PyAny>) -> PyResult<String> {
 }
 
 /// The model flags of a `Pendulum`: the layers rebuild it bit for bit.
-fn model_of(p: &PyPendulum) -> ModelArgs {
+fn model_of(p: &PyPendulum) -> PyResult<ModelArgs> {
     let p = &p.inner;
+    if p.kind() == ModelKind::Rig {
+        return Err(value_error(
+            "`pendulum`: a rig pendulum (motor rotors, inertias about the joints) cannot be given \
+             to dpend.map yet; run `dpend map --params FILE.yml` for it"
+                .to_string(),
+        ));
+    }
     let [a, b] = p.links();
-    let rigid = p.kind() == ModelKind::Rigid;
-    ModelArgs {
+    let rigid = matches!(p.kind(), ModelKind::Rigid | ModelKind::Rig);
+    Ok(ModelArgs {
         model: Some(match p.kind() {
             ModelKind::PointMass => ModelArg::PointMass,
             ModelKind::Rods => ModelArg::Rods,
-            ModelKind::Rigid => ModelArg::Rigid,
+            ModelKind::Rigid | ModelKind::Rig => ModelArg::Rigid,
         }),
         m1: Some(a.m),
         m2: Some(b.m),
@@ -215,7 +222,7 @@ fn model_of(p: &PyPendulum) -> ModelArgs {
         c2: rigid.then_some(b.c),
         i1: rigid.then_some(a.i),
         i2: rigid.then_some(b.i),
-    }
+    })
 }
 
 /// The checked plan of a `dpend.map` call, and its size held in memory.
@@ -393,7 +400,7 @@ pub fn map<'py>(
                 given.join("`, `")
             )));
         }
-        model_args = model_of(&p);
+        model_args = model_of(&p)?;
     }
     if (omega1.is_some() || omega2.is_some()) && (p1.is_some() || p2.is_some()) {
         return Err(value_error(

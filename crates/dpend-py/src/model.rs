@@ -2,7 +2,7 @@
 
 use crate::convert::{columns_or_one, scalar_or_vec, states};
 use crate::error::{model, value_error};
-use dpend::models::{presets as mp, Link, ModelKind, Pendulum, Start};
+use dpend::models::{presets as mp, Link, ModelKind, Pendulum, RigParams, Start};
 use dpend::ode::System;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -100,6 +100,56 @@ impl PyPendulum {
         Ok(Self {
             inner: Pendulum::rods(m1, m2, l1, l2, g).map_err(model)?,
         })
+    }
+
+    /// A lab rig's parameters, named as in its parameter file (`docs/rig.md`):
+    /// masses `m1`, `m2` (kg), lengths `l1`, `l2` (m), centre-of-mass
+    /// distances `r1`, `r2` from the joints (m), inertias `I1`, `I2` about the
+    /// JOINT axes (kg m²), the motors' rotor inertia `Ir` (kg m², default 0)
+    /// and gear ratio `gr` (default 1), gravity `g`. An identified set need
+    /// not be a physical rigid body: a negative inertia about a centre of mass
+    /// is accepted with a `UserWarning` when the mass matrix stays positive
+    /// definite at every angle. Friction and torque limits are not part of
+    /// the model: pass `dpend.Friction(..., atan_sharpness=100)` to
+    /// `simulate_friction`.
+    ///
+    /// Example:
+    ///     >>> p = dpend.Pendulum.rig(m1=0.64, m2=0.56, l1=0.2, l2=0.3, r1=0.2, r2=0.32,
+    ///     ...                        I1=0.027, I2=0.058, Ir=9.9e-5, gr=6)
+    #[staticmethod]
+    #[pyo3(signature = (m1, m2, l1, l2, r1, r2, I1, I2, Ir=0.0, gr=1.0, g=9.81))]
+    #[allow(clippy::too_many_arguments, non_snake_case)]
+    fn rig(
+        py: Python<'_>,
+        m1: f64,
+        m2: f64,
+        l1: f64,
+        l2: f64,
+        r1: f64,
+        r2: f64,
+        I1: f64,
+        I2: f64,
+        Ir: f64,
+        gr: f64,
+        g: f64,
+    ) -> PyResult<Self> {
+        let rig = RigParams {
+            m1,
+            m2,
+            l1,
+            l2,
+            r1,
+            r2,
+            i1: I1,
+            i2: I2,
+            ir: Ir,
+            gr,
+            g,
+            ..RigParams::dfki_c0()
+        };
+        let inner = rig.pendulum().map_err(model)?;
+        warn_unphysical(py, &inner)?;
+        Ok(Self { inner })
     }
 
     /// General rigid links: masses `m1`, `m2` (kg, > 0), joint-to-joint
@@ -328,6 +378,14 @@ impl PyPendulum {
                 "Pendulum.rigid(m1={}, m2={}, l1={}, l2={}, c1={}, c2={}, i1={}, i2={}, g={g})",
                 a.m, b.m, a.l, b.l, a.c, b.c, a.i, b.i
             ),
+            ModelKind::Rig => {
+                let r = rig_of(&self.inner);
+                format!(
+                    "Pendulum.rig(m1={}, m2={}, l1={}, l2={}, r1={}, r2={}, I1={}, I2={}, Ir={}, \
+                     gr={}, g={g})",
+                    r.m1, r.m2, r.l1, r.l2, r.r1, r.r2, r.i1, r.i2, r.ir, r.gr
+                )
+            }
         }
     }
 
@@ -352,6 +410,17 @@ impl PyPendulum {
                     .into_pyobject(py)?
                     .into_any(),
             ),
+            ModelKind::Rig => {
+                let r = rig_of(&p);
+                (
+                    "rig",
+                    (
+                        r.m1, r.m2, r.l1, r.l2, r.r1, r.r2, r.i1, r.i2, r.ir, r.gr, r.g,
+                    )
+                        .into_pyobject(py)?
+                        .into_any(),
+                )
+            }
         };
         Ok((cls.getattr(f)?, args))
     }
@@ -429,4 +498,24 @@ pub fn preset(name: &str) -> PyResult<PyPreset> {
 #[pyfunction]
 pub fn presets() -> Vec<&'static str> {
     mp::PRESETS.iter().map(|p| p.name).collect()
+}
+
+/// The rig parameters of a rig-kind pendulum (friction-free, no limits).
+fn rig_of(p: &Pendulum) -> RigParams {
+    let none = dpend::models::Friction::default();
+    RigParams::from_pendulum(p, &none).unwrap_or_else(RigParams::dfki_c0)
+}
+
+/// A `UserWarning` for each of [`Pendulum::warnings`].
+pub fn warn_unphysical(py: Python<'_>, p: &Pendulum) -> PyResult<()> {
+    for w in p.warnings() {
+        let msg = std::ffi::CString::new(w).unwrap_or_default();
+        PyErr::warn(
+            py,
+            &py.get_type::<pyo3::exceptions::PyUserWarning>(),
+            &msg,
+            1,
+        )?;
+    }
+    Ok(())
 }
