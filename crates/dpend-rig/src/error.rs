@@ -1,0 +1,26 @@
+//! Errors of rig files, logs and fits.
+
+use thiserror::Error;
+
+/// What went wrong with a parameter file, a log or a fit.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum RigError {
+    /// A parameter file that cannot be used.
+    #[error("parameter file {file}: {message}")]
+    Params {
+        /// The file's path as given.
+        file: String,
+        /// What is wrong, naming the key (and its line) where one is at fault.
+        message: String,
+    },
+    /// A log that cannot be used.
+    #[error("log {file}{}: {message}", .line.map(|l| format!(", line {l}")).unwrap_or_default())]
+    Log {
+        /// The file's path as given.
+        file: String,
+        /// The 1-based line at fault, if one is.
+        line: Option<usize>,
+        /// What is wrong.
+        message: String,
+    },
+}

@@ -1,0 +1,14 @@
+//! # dpend-rig: real double-pendulum rigs
+//!
+//! Lab double pendulums built from two motors (acrobots, pendubots) are
+//! described by the parameter files their identification writes
+//! ([`params`]: the model of `dpend_models::RigParams`) and record logs of
+//! time, angles, velocities and torques ([`log`]).
+
+pub mod error;
+pub mod log;
+pub mod params;
+
+pub use error::RigError;
+pub use log::{Layout, Log, Signals, TorqueSource};
+pub use params::{parse_params, read_params, write_params};
