@@ -307,7 +307,7 @@ pub fn section_orbit<F: GeneralizedForces + Copy>(
 /// missing ω2:
 ///
 /// ```text
-///   ½ J2 ω2² + K cos(θ1 − v) ω1 ω2 + (½ J1 ω1² − G1 cos θ1 − G2 cos v − E) = 0
+///   ½ J2 ω2² + (K cos(θ1 − v) + C) ω1 ω2 + (½ J1 ω1² − G1 cos θ1 − G2 cos v − E) = 0
 /// ```
 ///
 /// (and symmetrically on θ1 = v). Of its two roots, the crossing direction
@@ -363,7 +363,7 @@ pub fn energy_seed<F>(
         (j1, j2, g1, g2)
     };
     let qa = 0.5 * jw;
-    let qb = k * (angle - v).cos() * omega;
+    let qb = (k * (angle - v).cos() + p.coupling()) * omega;
     let qc = 0.5 * ja * omega * omega - ga * angle.cos() - gw * v.cos() - energy;
     let disc = qb * qb - 4.0 * qa * qc;
     if disc < 0.0 {

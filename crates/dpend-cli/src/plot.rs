@@ -649,10 +649,11 @@ fn dpend_num(v: f64) -> String {
 }
 
 /// Small-angle normal-mode frequencies (Hz) about hanging down: the
-/// eigenvalues of M⁻¹ G with M = [[J1, K], [K, J2]], G = diag(G1, G2).
+/// eigenvalues of M⁻¹ G with M = [[J1, K + C], [K + C, J2]], G = diag(G1, G2).
 fn normal_modes(p: &Pendulum) -> Vec<f64> {
     let [j1, j2, k, g1, g2] = p.coefficients();
-    // det(G − μ M) = 0: (J1 J2 − K²) μ² − (G1 J2 + G2 J1) μ + G1 G2 = 0.
+    let k = k + p.coupling();
+    // det(G − μ M) = 0: (J1 J2 − (K + C)²) μ² − (G1 J2 + G2 J1) μ + G1 G2 = 0.
     let a = j1 * j2 - k * k;
     let b = -(g1 * j2 + g2 * j1);
     let c = g1 * g2;

@@ -237,10 +237,12 @@ impl Input {
 /// `sin Δ`, `cos Δ` at angles `(θ1, θ2)`.
 fn mass(p: &Pendulum, t1: f64, t2: f64) -> ([f64; 3], f64, f64, f64) {
     let [j1, j2, k, ..] = p.coefficients();
-    let [a, b] = *p.links();
-    let det0 = (a.i + a.m * a.c * a.c) * j2 + b.m * a.l * a.l * b.i;
+    let c0 = p.coupling();
     let (s, c) = (t1 - t2).sin_cos();
-    ([j1, k * c, j2], det0 + k * k * s * s, s, c)
+    // M12 = K cos Δ + C (C from motor rotors, else 0); det = J1 J2 − M12².
+    let m12 = k * c + c0;
+    let det = p.det0() + k * k * s * s - c0 * (m12 + k * c);
+    ([j1, m12, j2], det, s, c)
 }
 
 fn solve_m(m: [f64; 3], det: f64, r: [f64; 2]) -> [f64; 2] {
