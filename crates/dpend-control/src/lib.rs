@@ -1,9 +1,24 @@
 //! # dpend-control: closing the loop on the double pendulum
 //!
 //! The numerical core of control design and closed-loop simulation, without
-//! I/O: [`riccati`] (the continuous and discrete algebraic Riccati
-//! equations, LQR gains, zero-order-hold discretisation).
+//! I/O:
+//!
+//! - [`riccati`]: the continuous and discrete algebraic Riccati equations,
+//!   checked and polished, and the zero-order-hold discretisation;
+//! - [`lqr`]: operating points (the four equilibria, or a configuration held
+//!   by constant torques), their linear models in joint coordinates, LQR
+//!   designs for the shoulder (pendubot), the elbow (acrobot) or both;
+//! - [`controller`]: the [`Controller`] trait and its implementations (LQR,
+//!   PD and computed torque, open-loop tables);
+//! - [`closed_loop`]: a sampled controller on the plant through torque
+//!   limits, delay, a first-order torque response and seeded noise.
 
+pub mod closed_loop;
+pub mod controller;
+pub mod lqr;
 pub mod riccati;
 
+pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace};
+pub use controller::{Controller, LqrController, Pd, TorqueTable};
+pub use lqr::{design, operating_point, wrap, ControlError, Lqr, OperatingPoint, Target};
 pub use riccati::{care, dare, discretize, RiccatiError, Solution};

@@ -358,6 +358,47 @@ pub fn care(
     })
 }
 
+/// The relative residual of `s` in the CARE of `(a, b, q, r)` (the measure
+/// [`Solution::residual`] reports), to judge another solver's answer.
+///
+/// # Errors
+/// As [`care`]'s checks of the inputs.
+pub fn care_residual_of(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+) -> Result<f64, RiccatiError> {
+    check(a, b, q, r)?;
+    shape("s", s, a.nrows(), a.nrows())?;
+    let rinv = r
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| RiccatiError::NoSolution {
+            why: "R is singular".into(),
+        })?;
+    Ok(care_residual(a, &sym(&(b * rinv * b.transpose())), q, s))
+}
+
+/// The relative residual of `s` in the DARE of `(a, b, q, r)`.
+///
+/// # Errors
+/// As [`dare`]'s checks of the inputs.
+pub fn dare_residual_of(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    s: &DMatrix<f64>,
+) -> Result<f64, RiccatiError> {
+    check(a, b, q, r)?;
+    shape("s", s, a.nrows(), a.nrows())?;
+    dare_residual(a, b, q, r, s).ok_or_else(|| RiccatiError::NoSolution {
+        why: "R + BᵀSB is singular".into(),
+    })
+}
+
 /// The DARE's residual, relative to its terms' size.
 fn dare_residual(
     a: &DMatrix<f64>,

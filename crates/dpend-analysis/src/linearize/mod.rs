@@ -323,6 +323,24 @@ pub fn jacobian(p: &Pendulum, basis: Basis, x: &[f64; 4]) -> Mat4 {
     linalg::mul(&basis.from_velocity(), &linalg::mul(&jv, &to))
 }
 
+/// The analytic Jacobian of the vector field with the constant generalised
+/// forces `q` (from joint torques: `Q1 = τ1 − τ2`, `Q2 = τ2`) at state `x`,
+/// both in `basis`: the `A` of a linearization about an operating point held
+/// by constant torques.
+pub fn jacobian_with_forces(p: &Pendulum, basis: Basis, x: &[f64; 4], q: [f64; 2]) -> Mat4 {
+    let to = basis.to_velocity();
+    let xv = linalg::mul_vec(&to, x);
+    let jv = jacobian_velocity(p, &xv, q);
+    linalg::mul(&basis.from_velocity(), &linalg::mul(&jv, &to))
+}
+
+/// The vector field in `basis` at state `x` (in that basis), with the
+/// generalised forces `q`.
+pub fn field_with_forces(p: &Pendulum, basis: Basis, x: &[f64; 4], q: [f64; 2]) -> [f64; 4] {
+    let xv = linalg::mul_vec(&basis.to_velocity(), x);
+    linalg::mul_vec(&basis.from_velocity(), &velocity_field(p, &xv, q))
+}
+
 /// The vector field in `basis` at state `x` (in that basis), no inputs.
 pub fn field(p: &Pendulum, basis: Basis, x: &[f64; 4]) -> [f64; 4] {
     let xv = linalg::mul_vec(&basis.to_velocity(), x);

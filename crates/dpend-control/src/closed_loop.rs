@@ -1,0 +1,396 @@
+//! Closed-loop simulation: a sampled controller on the pendulum, through
+//! realistic actuators and sensors.
+//!
+//! At each sample instant `t_k = k / rate` the controller sees the state
+//! measured with seeded Gaussian noise (angles and velocities); its torque
+//! command is clipped to the motors' limits and reaches the joints `delay`
+//! seconds later, held constant until the next command takes effect
+//! (zero-order hold); with a time constant `T > 0` the applied torque
+//! follows the command as a first-order lag, `τ̇ = (τ_cmd − τ)/T`, solved
+//! exactly within each hold. Torque noise (seeded, per sample) is added at
+//! the joints. Friction acts on the plant only — the controller's model is
+//! whatever the controller was built with. The plant is integrated with
+//! classic RK4 at `substeps` steps per hold segment, every segment ending at
+//! the instants where the applied torque changes, so no step straddles a
+//! jump.
+
+use crate::controller::Controller;
+use crate::lqr::ControlError;
+use dpend_analysis::linearize::Input;
+use dpend_models::{Friction, FrictionLaw, GeneralizedForces, Pendulum};
+use dpend_ode::System;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+/// Measurement and actuation noise: standard deviations.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Noise {
+    /// On the measured angles, rad (>= 0).
+    pub angle: f64,
+    /// On the measured velocities, rad/s (>= 0).
+    pub velocity: f64,
+    /// On the applied torques, N m (>= 0).
+    pub torque: f64,
+}
+
+/// The motors and the loop's timing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopOptions {
+    /// End time, s (> 0).
+    pub t_end: f64,
+    /// Controller rate, Hz (> 0).
+    pub rate: f64,
+    /// Which joints are actuated (the others get no torque).
+    pub input: Input,
+    /// Torque limit per joint, N m (> 0; infinite for none).
+    pub torque_limit: [f64; 2],
+    /// Input delay, s (>= 0, shorter than the run).
+    pub delay: f64,
+    /// Time constant of the torque response, s (>= 0; 0 = instantaneous).
+    pub time_constant: f64,
+    /// Noise levels.
+    pub noise: Noise,
+    /// Seed of the noise.
+    pub seed: u64,
+    /// RK4 steps per hold segment (>= 1).
+    pub substeps: usize,
+}
+
+impl Default for LoopOptions {
+    fn default() -> Self {
+        Self {
+            t_end: 10.0,
+            rate: 500.0,
+            input: Input::Both,
+            torque_limit: [f64::INFINITY; 2],
+            delay: 0.0,
+            time_constant: 0.0,
+            noise: Noise::default(),
+            seed: 0,
+            substeps: 2,
+        }
+    }
+}
+
+impl LoopOptions {
+    /// Check every field.
+    ///
+    /// # Errors
+    /// [`ControlError::Invalid`] naming the field and its range.
+    pub fn check(&self) -> Result<(), ControlError> {
+        let bad = |field: &'static str, v: f64, allowed: &str| {
+            Err(ControlError::Invalid {
+                field,
+                value: v.to_string(),
+                allowed: allowed.into(),
+            })
+        };
+        if !(self.t_end.is_finite() && self.t_end > 0.0) {
+            return bad("t_end", self.t_end, "must be a finite number > 0");
+        }
+        if !(self.rate.is_finite() && self.rate > 0.0) {
+            return bad("rate", self.rate, "must be a finite number > 0 (Hz)");
+        }
+        if self.rate * self.t_end > 1e8 {
+            return bad(
+                "rate",
+                self.rate,
+                "gives more than 10⁸ samples over the run; lower the rate or the end time",
+            );
+        }
+        if self.input == Input::None {
+            return Err(ControlError::Invalid {
+                field: "input",
+                value: "none".into(),
+                allowed: "must be shoulder, elbow or both".into(),
+            });
+        }
+        for (i, l) in self.torque_limit.iter().enumerate() {
+            if l.is_nan() || *l <= 0.0 {
+                return bad(
+                    ["torque_limit (shoulder)", "torque_limit (elbow)"][i],
+                    *l,
+                    "must be > 0 (N m; inf for none)",
+                );
+            }
+        }
+        if !(self.delay.is_finite() && self.delay >= 0.0) {
+            return bad("delay", self.delay, "must be a finite number >= 0 (s)");
+        }
+        if self.delay >= self.t_end {
+            return bad(
+                "delay",
+                self.delay,
+                &format!("must be shorter than the run ({} s)", self.t_end),
+            );
+        }
+        if !(self.time_constant.is_finite() && self.time_constant >= 0.0) {
+            return bad(
+                "time_constant",
+                self.time_constant,
+                "must be a finite number >= 0 (s)",
+            );
+        }
+        for (f, v) in [
+            ("noise.angle", self.noise.angle),
+            ("noise.velocity", self.noise.velocity),
+            ("noise.torque", self.noise.torque),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return bad(f, v, "must be a finite number >= 0");
+            }
+        }
+        if self.substeps == 0 || self.substeps > 10_000 {
+            return bad("substeps", self.substeps as f64, "must be in 1..=10000");
+        }
+        Ok(())
+    }
+}
+
+/// The plant: the pendulum and the friction in its joints.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Plant {
+    /// The model (rotors and all).
+    pub pendulum: Pendulum,
+    /// Joint friction: viscous and a smooth Coulomb law (`tanh` or the rig's
+    /// `atan`); the exact stick–slip law is refused.
+    pub friction: Friction,
+}
+
+/// One run, sample by sample.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// Sample times, s.
+    pub t: Vec<f64>,
+    /// True joint state `(q1, q2, q̇1, q̇2)` at each sample.
+    pub x: Vec<[f64; 4]>,
+    /// What the controller saw.
+    pub measured: Vec<[f64; 4]>,
+    /// The controller's command (before the limit).
+    pub commanded: Vec<[f64; 2]>,
+    /// The torque acting on the joints at the sample instant (limited,
+    /// delayed, lagged, noisy).
+    pub applied: Vec<[f64; 2]>,
+    /// The controller's mode at each sample.
+    pub mode: Vec<&'static str>,
+    /// Total mechanical energy, J.
+    pub energy: Vec<f64>,
+}
+
+/// The plant's generalised forces over one segment: lagged torque and
+/// friction, in absolute angles.
+struct Forces {
+    t0: f64,
+    /// Torque at `t0` and its target.
+    from: [f64; 2],
+    to: [f64; 2],
+    /// 1/T (0 for an instantaneous response).
+    rate: f64,
+    noise: [f64; 2],
+    friction: Friction,
+}
+
+impl Forces {
+    fn torque(&self, t: f64) -> [f64; 2] {
+        if self.rate == 0.0 {
+            return [self.to[0] + self.noise[0], self.to[1] + self.noise[1]];
+        }
+        let e = (-(t - self.t0) * self.rate).exp();
+        [0, 1].map(|i| self.to[i] + (self.from[i] - self.to[i]) * e + self.noise[i])
+    }
+}
+
+fn joint_friction(f: &Friction, j: usize, v: f64) -> f64 {
+    let p = &f.joints[j];
+    let coulomb = match f.law {
+        FrictionLaw::Exact => 0.0,
+        FrictionLaw::Smooth { width } => p.kinetic() * (v / width).tanh(),
+        FrictionLaw::Atan { sharpness } => p.kinetic() * (sharpness * v).atan(),
+    };
+    -(p.damping() * v + coulomb)
+}
+
+impl GeneralizedForces for Forces {
+    #[inline]
+    fn forces(&self, t: f64, _y: &[f64; 4], w: [f64; 2]) -> [f64; 2] {
+        let tau = self.torque(t);
+        let f1 = joint_friction(&self.friction, 0, w[0]);
+        let f2 = joint_friction(&self.friction, 1, w[1] - w[0]);
+        let j = [tau[0] + f1, tau[1] + f2];
+        [j[0] - j[1], j[1]]
+    }
+}
+
+/// Joint state from the canonical state.
+fn joint_state(p: &Pendulum, y: &[f64; 4]) -> [f64; 4] {
+    let [w1, w2] = p.velocities(y);
+    [y[0], y[1] - y[0], w1, w2 - w1]
+}
+
+fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] {
+    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| [0, 1, 2, 3].map(|i| y[i] + a * k[i]);
+    let k1 = s.rhs(t, &y);
+    let k2 = s.rhs(t + 0.5 * h, &add(&y, &k1, 0.5 * h));
+    let k3 = s.rhs(t + 0.5 * h, &add(&y, &k2, 0.5 * h));
+    let k4 = s.rhs(t + h, &add(&y, &k3, h));
+    let h6 = h / 6.0;
+    [0, 1, 2, 3].map(|i| dpend_ode::rk4::increment(y[i], k1[i], k2[i], k3[i], k4[i], h6))
+}
+
+/// Run `controller` on `plant` from the joint state `x0`.
+///
+/// # Errors
+/// [`ControlError::Invalid`] for bad options, a non-finite start, the exact
+/// stick–slip law, or a state that blows up (naming the time).
+pub fn simulate(
+    plant: &Plant,
+    controller: &mut dyn Controller,
+    x0: [f64; 4],
+    opts: &LoopOptions,
+) -> Result<Trace, ControlError> {
+    opts.check()?;
+    if plant.friction.law == FrictionLaw::Exact
+        && plant
+            .friction
+            .joints
+            .iter()
+            .any(|j| j.kinetic() > 0.0 || j.breakaway() > 0.0)
+    {
+        return Err(ControlError::Invalid {
+            field: "friction",
+            value: "exact stick-slip".into(),
+            allowed: "the closed loop takes viscous friction and the smooth Coulomb laws \
+                      (tanh or atan); give a smooth width or the atan law"
+                .into(),
+        });
+    }
+    for (i, v) in x0.iter().enumerate() {
+        if !v.is_finite() {
+            return Err(ControlError::Invalid {
+                field: ["q1", "q2", "q1_dot", "q2_dot"][i],
+                value: v.to_string(),
+                allowed: "must be finite".into(),
+            });
+        }
+    }
+    controller.reset();
+    let p = plant.pendulum;
+    let to_canonical = |x: [f64; 4]| {
+        let [p1, p2] = p.momenta(x[0], x[0] + x[1], x[2], x[2] + x[3]);
+        [x[0], x[0] + x[1], p1, p2]
+    };
+    let mut y = to_canonical(x0);
+    let period = 1.0 / opts.rate;
+    let n = (opts.t_end * opts.rate).floor() as usize;
+    let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
+    let normal = |sd: f64| Normal::new(0.0, sd).ok();
+    let (na, nv, nt) = (
+        normal(opts.noise.angle),
+        normal(opts.noise.velocity),
+        normal(opts.noise.torque),
+    );
+    let mask = match opts.input {
+        Input::Shoulder => [1.0, 0.0],
+        Input::Elbow => [0.0, 1.0],
+        _ => [1.0, 1.0],
+    };
+    let lag = if opts.time_constant > 0.0 {
+        1.0 / opts.time_constant
+    } else {
+        0.0
+    };
+    // Commands waiting for their delay: (time they take effect, torque).
+    let mut pending: std::collections::VecDeque<(f64, [f64; 2])> = Default::default();
+    let mut target = [0.0; 2]; // the command in effect
+    let mut applied = [0.0; 2]; // the (lagged) torque without noise
+    let mut trace = Trace::default();
+    for k in 0..=n {
+        let t = k as f64 * period;
+        let x = joint_state(&p, &y);
+        if x.iter().any(|v| !v.is_finite()) {
+            return Err(ControlError::Invalid {
+                field: "state",
+                value: format!("{x:?}"),
+                allowed: format!("blew up before t = {t} s"),
+            });
+        }
+        let mut sample = |d: &Option<Normal<f64>>| d.map_or(0.0, |d| d.sample(&mut rng));
+        let meas = [
+            x[0] + sample(&na),
+            x[1] + sample(&na),
+            x[2] + sample(&nv),
+            x[3] + sample(&nv),
+        ];
+        let cmd = controller.torque(t, &meas);
+        let limited = [0, 1].map(|i| {
+            let c = if cmd[i].is_finite() {
+                cmd[i] * mask[i]
+            } else {
+                0.0
+            };
+            c.clamp(-opts.torque_limit[i], opts.torque_limit[i])
+        });
+        pending.push_back((t + opts.delay, limited));
+        let tn = [sample(&nt) * mask[0], sample(&nt) * mask[1]];
+        // Commands due now take effect before the sample is recorded.
+        while let Some(&(te, c)) = pending.front() {
+            if te <= t + 1e-12 * period {
+                target = c;
+                pending.pop_front();
+                if lag == 0.0 {
+                    applied = c;
+                }
+            } else {
+                break;
+            }
+        }
+        trace.t.push(t);
+        trace.x.push(x);
+        trace.measured.push(meas);
+        trace.commanded.push(cmd);
+        trace.applied.push([applied[0] + tn[0], applied[1] + tn[1]]);
+        trace.mode.push(controller.mode());
+        trace.energy.push(p.energy(&y).total);
+        if k == n {
+            break;
+        }
+        // Integrate to the next sample, split where a delayed command lands.
+        let t_next = ((k + 1) as f64 * period).min(opts.t_end.max(t));
+        let mut t0 = t;
+        while t0 < t_next {
+            let (t1, switch) = match pending.front() {
+                Some(&(te, c)) if te < t_next - 1e-12 * period => (te.max(t0), Some(c)),
+                _ => (t_next, None),
+            };
+            if t1 > t0 {
+                let f = Forces {
+                    t0,
+                    from: applied,
+                    to: target,
+                    rate: lag,
+                    noise: tn,
+                    friction: plant.friction,
+                };
+                let sys = p.with_forces(f);
+                let h = (t1 - t0) / opts.substeps as f64;
+                for s in 0..opts.substeps {
+                    y = rk4(&sys, t0 + s as f64 * h, y, h);
+                }
+                if lag > 0.0 {
+                    let e = (-(t1 - t0) * lag).exp();
+                    applied = [0, 1].map(|i| target[i] + (applied[i] - target[i]) * e);
+                }
+            }
+            if let Some(c) = switch {
+                target = c;
+                pending.pop_front();
+                if lag == 0.0 {
+                    applied = c;
+                }
+            }
+            t0 = t1;
+        }
+    }
+    Ok(trace)
+}

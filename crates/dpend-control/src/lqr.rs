@@ -1,0 +1,247 @@
+//! Linear–quadratic regulators about an operating point of the pendulum.
+//!
+//! The controller's state is the robotics one, joint coordinates
+//! `x = (q1, q2, q̇1, q̇2)`: `q1 = θ1` from the downward vertical, `q2 = θ2 −
+//! θ1` of link 2 against link 1 (the acrobot/pendubot convention, and
+//! `dpend linearize --coordinates joint`). The inputs are joint torques:
+//! the shoulder's `τ1` (a pendubot), the elbow's `τ2` (an acrobot) or both.
+//!
+//! An operating point is one of the four equilibria, or any configuration
+//! at rest with the constant torque that holds it there (which exists only
+//! where the chosen inputs can supply the gravity torques it needs).
+
+use crate::riccati::{care, dare, discretize, RiccatiError, Solution};
+use dpend_analysis::linearize::{
+    equilibrium_angles, field_with_forces, input_matrix, jacobian_with_forces, Basis, Input,
+};
+use dpend_models::{Equilibrium, Pendulum};
+use nalgebra::DMatrix;
+use std::f64::consts::{PI, TAU};
+use thiserror::Error;
+
+/// Why a controller cannot be designed.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ControlError {
+    /// A parameter out of its range.
+    #[error("invalid `{field}` = {value}: {allowed}")]
+    Invalid {
+        /// The parameter's name.
+        field: &'static str,
+        /// Its value, as text.
+        value: String,
+        /// The allowed range, in words.
+        allowed: String,
+    },
+    /// The Riccati equation has no stabilising solution or bad weights.
+    #[error(transparent)]
+    Riccati(#[from] RiccatiError),
+}
+
+/// Where to regulate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Target {
+    /// One of the four equilibria.
+    Equilibrium(Equilibrium),
+    /// The joint angles `(q1, q2)` at rest, held by constant torques.
+    Held([f64; 2]),
+}
+
+/// Wrap an angle into (−π, π].
+pub fn wrap(a: f64) -> f64 {
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w == -PI {
+        PI
+    } else {
+        w
+    }
+}
+
+/// An operating point and the linear model about it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OperatingPoint {
+    /// The state `(q1, q2, q̇1, q̇2)` (joint coordinates).
+    pub x: [f64; 4],
+    /// The holding torques of the inputs (one per input), N m.
+    pub u: Vec<f64>,
+    /// The inputs.
+    pub input: Input,
+    /// `A` (4×4) in joint coordinates.
+    pub a: DMatrix<f64>,
+    /// `B` (4 × inputs) in joint coordinates.
+    pub b: DMatrix<f64>,
+}
+
+impl OperatingPoint {
+    /// The joint torques `[τ1, τ2]` of input values `u` (one per input).
+    pub fn torques(input: Input, u: &[f64]) -> [f64; 2] {
+        match (input, u) {
+            (Input::Shoulder, [a, ..]) => [*a, 0.0],
+            (Input::Elbow, [a, ..]) => [0.0, *a],
+            (Input::Both, [a, b, ..]) => [*a, *b],
+            _ => [0.0, 0.0],
+        }
+    }
+}
+
+/// The joint torques' generalised forces in absolute angles.
+fn forces(tau: [f64; 2]) -> [f64; 2] {
+    [tau[0] - tau[1], tau[1]]
+}
+
+/// The operating point `target` of `p` with `input`, and `A`, `B` there.
+///
+/// # Errors
+/// [`ControlError::Invalid`] for no inputs, non-finite angles, or a
+/// configuration the inputs cannot hold (naming the torque it would need).
+pub fn operating_point(
+    p: &Pendulum,
+    target: Target,
+    input: Input,
+) -> Result<OperatingPoint, ControlError> {
+    if input == Input::None {
+        return Err(ControlError::Invalid {
+            field: "input",
+            value: "none".into(),
+            allowed: "must be shoulder, elbow or both".into(),
+        });
+    }
+    let q = match target {
+        Target::Equilibrium(e) => {
+            let [t1, t2] = equilibrium_angles(e);
+            [t1, wrap(t2 - t1)]
+        }
+        Target::Held(q) => {
+            for (f, v) in [("q1", q[0]), ("q2", q[1])] {
+                if !v.is_finite() {
+                    return Err(ControlError::Invalid {
+                        field: f,
+                        value: v.to_string(),
+                        allowed: "must be finite".into(),
+                    });
+                }
+            }
+            q
+        }
+    };
+    let x = [q[0], q[1], 0.0, 0.0];
+    // Gravity's joint torques at rest: the holding torques are their negatives.
+    let [_, _, _, g1, g2] = p.coefficients();
+    let (t1, t2) = (q[0], q[0] + q[1]);
+    // Generalised gravity forces (absolute): −G_i sin θ_i; in joint torques
+    // τ1 − τ2 = G1 sin θ1, τ2 = G2 sin θ2 hold the pendulum.
+    let need = [g1 * t1.sin() + g2 * t2.sin(), g2 * t2.sin()];
+    let tol = 1e-9 * (g1.abs() + g2.abs()).max(1e-300);
+    let u: Vec<f64> = match input {
+        Input::Shoulder => {
+            if need[1].abs() > tol {
+                return Err(hold_error("the shoulder alone", "an elbow", need[1]));
+            }
+            vec![need[0]]
+        }
+        Input::Elbow => {
+            if need[0].abs() > tol {
+                return Err(hold_error("the elbow alone", "a shoulder", need[0]));
+            }
+            vec![need[1]]
+        }
+        Input::Both => vec![need[0], need[1]],
+        Input::None => vec![],
+    };
+    let tau = OperatingPoint::torques(input, &u);
+    let basis = Basis::JOINT;
+    let f = field_with_forces(p, basis, &x, forces(tau));
+    if f.iter()
+        .any(|v| v.abs() > 1e-9 * (g1.abs() + g2.abs()).max(1.0))
+    {
+        return Err(ControlError::Invalid {
+            field: "target",
+            value: format!("{q:?}"),
+            allowed: "must be a configuration the inputs hold at rest".into(),
+        });
+    }
+    let j = jacobian_with_forces(p, basis, &x, forces(tau));
+    let bm = input_matrix(p, basis, &x, input);
+    let a = DMatrix::from_fn(4, 4, |i, k| j[i][k]);
+    let m = bm[0].len();
+    let b = DMatrix::from_fn(4, m, |i, k| bm[i][k]);
+    Ok(OperatingPoint { x, u, input, a, b })
+}
+
+fn hold_error(who: &str, other: &str, torque: f64) -> ControlError {
+    ControlError::Invalid {
+        field: "target",
+        value: "that configuration".into(),
+        allowed: format!(
+            "{who} cannot hold it at rest: it needs {other} torque of {torque:.6} N m; choose an \
+             equilibrium, a configuration with link {} upright or hanging, or both inputs",
+            if other == "an elbow" { 2 } else { 1 }
+        ),
+    }
+}
+
+/// An LQR design: the operating point, the weights and the solution.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Lqr {
+    /// Where, and the linear model.
+    pub point: OperatingPoint,
+    /// State weight `Q` (4×4).
+    pub q: DMatrix<f64>,
+    /// Input weight `R` (m×m).
+    pub r: DMatrix<f64>,
+    /// `None` for the continuous design; the sample period (s) of a
+    /// discrete one (the ZOH model, [`discretize`]).
+    pub period: Option<f64>,
+    /// `S`, `K`, the closed-loop eigenvalues and the residual.
+    pub solution: Solution,
+}
+
+impl Lqr {
+    /// The gain `K` (m × 4).
+    pub fn gain(&self) -> &DMatrix<f64> {
+        &self.solution.k
+    }
+}
+
+/// Design an LQR for `p` about `target` with `input`, state weight `q`
+/// (4×4) and input weight `r` (one row and column per input); continuous
+/// unless a sample `period` (s) is given.
+///
+/// ```
+/// use dpend_analysis::linearize::{Input, UP_UP};
+/// use dpend_control::lqr::{design, Target};
+/// use dpend_models::Pendulum;
+/// use nalgebra::DMatrix;
+/// let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81)?;
+/// let q = DMatrix::from_diagonal(&nalgebra::dvector![10.0, 10.0, 1.0, 1.0]);
+/// let lqr = design(&p, Target::Equilibrium(UP_UP), Input::Elbow, &q, &DMatrix::identity(1, 1), None)?;
+/// assert!(lqr.solution.eigenvalues.iter().all(|(re, _)| *re < 0.0));
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+///
+/// # Errors
+/// [`ControlError`]: an operating point the inputs cannot hold, bad
+/// weights, an unstabilisable pair, a bad period.
+pub fn design(
+    p: &Pendulum,
+    target: Target,
+    input: Input,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    period: Option<f64>,
+) -> Result<Lqr, ControlError> {
+    let point = operating_point(p, target, input)?;
+    let solution = match period {
+        None => care(&point.a, &point.b, q, r)?,
+        Some(dt) => {
+            let (ad, bd) = discretize(&point.a, &point.b, dt)?;
+            dare(&ad, &bd, q, r)?
+        }
+    };
+    Ok(Lqr {
+        point,
+        q: q.clone(),
+        r: r.clone(),
+        period,
+        solution,
+    })
+}
