@@ -8,6 +8,7 @@
 use crate::lqr::{wrap, Lqr, OperatingPoint};
 use dpend_analysis::linearize::{field_with_forces, input_matrix, Basis, Input};
 use dpend_models::{Pendulum, Table};
+use std::f64::consts::PI;
 
 /// A feedback law.
 pub trait Controller {
@@ -151,5 +152,240 @@ impl Controller for TorqueTable {
     }
     fn mode(&self) -> &'static str {
         "table"
+    }
+}
+
+/// Which joint an energy swing-up drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Underactuated {
+    /// Elbow only (an acrobot).
+    Acrobot,
+    /// Shoulder only (a pendubot).
+    Pendubot,
+}
+
+/// Gains of the energy swing-up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SwingUpGains {
+    /// Weight of the energy error, `kE` (> 0).
+    pub ke: f64,
+    /// Weight of the actuated joint's velocity in the Lyapunov function, `kD` (> 0).
+    pub kd: f64,
+    /// Weight of the actuated joint's angle, `kP` (>= 0).
+    pub kp: f64,
+    /// Damping of the actuated joint's velocity, `kV` (>= 0).
+    pub kv: f64,
+    /// The torque of the pulse that starts the motion from rest, N m.
+    pub kick: f64,
+    /// How long the pulse lasts, s.
+    pub kick_time: f64,
+    /// The LQR takes over below this cost to go `eᵀSe` (> 0).
+    pub switch_cost: f64,
+}
+
+impl SwingUpGains {
+    /// Gains that swing up the acrobot of the public platform (design C.0,
+    /// elbow limit 6 N m, 500 Hz, LQR Q = diag(10, 10, 1, 1), R = 1):
+    /// `tests/swingup.rs`. All 18 gain sets kD ∈ {0.3, 0.5, 1}, kP ∈ {2, 3,
+    /// 5}, kV ∈ {0.5, 1} swing it up and hold it with this switch
+    /// (`cargo run -p dpend-control --example swingup_tune -- acrobot 3e5`).
+    pub const PLATFORM_ACROBOT: SwingUpGains = SwingUpGains {
+        ke: 1.0,
+        kd: 1.0,
+        kp: 3.0,
+        kv: 0.5,
+        kick: 1.0,
+        kick_time: 0.1,
+        switch_cost: 3e5,
+    };
+    /// Gains that swing up the pendubot of the same platform (shoulder
+    /// limit 6 N m); this set succeeds with switches from 5·10³ to 2·10⁴,
+    /// where about half of the grid does (`-- pendubot 1e4`).
+    pub const PLATFORM_PENDUBOT: SwingUpGains = SwingUpGains {
+        ke: 1.0,
+        kd: 0.5,
+        kp: 2.0,
+        kv: 0.5,
+        kick: 1.0,
+        kick_time: 0.1,
+        switch_cost: 1e4,
+    };
+}
+
+/// Energy-based swing-up with a switch to LQR near the top.
+///
+/// *Law* (Xin & Kaneda 2007 for the acrobot; Fantoni, Lozano & Spong 2000
+/// for the pendubot). With the actuated joint `a`, the other `o`, the
+/// energy `E` and its value `E_r` at rest upright, the Lyapunov function
+/// `V = ½ kE (E − E_r)² + ½ kD q̇_a² + ½ kP q̃_a²` (`q̃_a` the actuated
+/// joint's angle from its upright value: `q2` for the acrobot, `q1 − π` for
+/// the pendubot) falls as
+/// `V̇ = −kV q̇_a²` under
+///
+/// ```text
+///   τ_a = [(−kV q̇_a − kP q̃_a) det M + kD (M_oo H_a − M_ao H_o)] / [kE (E − E_r) det M + kD M_oo]
+/// ```
+///
+/// (`M q̈ + H = τ` in joint coordinates), because the energy changes only by
+/// the actuated joint's power, `Ė = q̇_a τ_a`. The motion converges to the
+/// upright energy with the actuated joint straight, which brings it near
+/// the top, where the LQR takes over once its cost to go `eᵀSe` falls below
+/// the gains' `switch_cost` (and hands back only if it exceeds ten times that). The
+/// resting bottom is an equilibrium of the law, so a pulse of `kick` N m for
+/// `kick_time` s starts the motion. The denominator stays positive when
+/// `kD M_oo > kE (E_r − E) det M` over the motion: [`SwingUp::new`] checks
+/// that bound at the bottom (the largest energy deficit).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SwingUp {
+    model: Pendulum,
+    kind: Underactuated,
+    gains: SwingUpGains,
+    lqr: LqrController,
+    switch_cost: f64,
+    top_energy: f64,
+    in_lqr: bool,
+}
+
+/// The joint-space mass matrix `[[m11, m12], [m12, m22]]` and
+/// `H = −M q̈(τ = 0)` of `p` at the joint state `x`.
+pub fn joint_dynamics(p: &Pendulum, x: &[f64; 4]) -> ([[f64; 2]; 2], [f64; 2]) {
+    let m = p.mass_matrix(-x[1]);
+    let (j1, m12, j2) = (m[0][0], m[0][1], m[1][1]);
+    let a = [[j1 + j2 + 2.0 * m12, j2 + m12], [j2 + m12, j2]];
+    let a0 = field_with_forces(p, Basis::JOINT, x, [0.0; 2]);
+    let h = [
+        -(a[0][0] * a0[2] + a[0][1] * a0[3]),
+        -(a[1][0] * a0[2] + a[1][1] * a0[3]),
+    ];
+    (a, h)
+}
+
+/// The total energy at the joint state `x`, J.
+pub fn joint_energy(p: &Pendulum, x: &[f64; 4]) -> f64 {
+    let [p1, p2] = p.momenta(x[0], x[0] + x[1], x[2], x[2] + x[3]);
+    p.energy(&[x[0], x[0] + x[1], p1, p2]).total
+}
+
+impl SwingUp {
+    /// The swing-up of `kind` on `model`, handing over to `lqr` (a design
+    /// about up-up with the same single input) below the gains' switch cost.
+    ///
+    /// # Errors
+    /// [`crate::ControlError::Invalid`] for gains out of range or a `kD` too
+    /// small for the denominator to stay positive.
+    pub fn new(
+        model: Pendulum,
+        kind: Underactuated,
+        gains: SwingUpGains,
+        lqr: &Lqr,
+    ) -> Result<Self, crate::ControlError> {
+        let switch_cost = gains.switch_cost;
+        let bad = |field: &'static str, v: f64, allowed: String| {
+            Err(crate::ControlError::Invalid {
+                field,
+                value: v.to_string(),
+                allowed,
+            })
+        };
+        for (f, v, pos) in [
+            ("ke", gains.ke, true),
+            ("kd", gains.kd, true),
+            ("kp", gains.kp, false),
+            ("kv", gains.kv, false),
+            ("kick_time", gains.kick_time, false),
+            ("switch_cost", switch_cost, true),
+        ] {
+            if !(v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 }) {
+                return bad(
+                    f,
+                    v,
+                    format!(
+                        "must be a finite number {}",
+                        if pos { "> 0" } else { ">= 0" }
+                    ),
+                );
+            }
+        }
+        if !gains.kick.is_finite() {
+            return bad("kick", gains.kick, "must be finite (N m)".into());
+        }
+        let [_, _, _, g1, g2] = model.coefficients();
+        let top_energy = g1 + g2;
+        // The denominator at the bottom at rest: kE (E_bottom − E_r) det + kD M_oo.
+        let bottom = [0.0; 4];
+        let (m, _) = joint_dynamics(&model, &bottom);
+        let det = m[0][0] * m[1][1] - m[0][1] * m[0][1];
+        let moo = match kind {
+            Underactuated::Acrobot => m[0][0],
+            Underactuated::Pendubot => m[1][1],
+        };
+        let need = gains.ke * 2.0 * top_energy * det / moo;
+        if gains.kd <= need {
+            return bad(
+                "kd",
+                gains.kd,
+                format!(
+                    "must exceed kE · 2 E_r · det M / M_oo = {need:.6} for the law's denominator to \
+                     stay positive"
+                ),
+            );
+        }
+        Ok(Self {
+            model,
+            kind,
+            gains,
+            lqr: LqrController::new(lqr),
+            switch_cost,
+            top_energy,
+            in_lqr: false,
+        })
+    }
+
+    /// The energy law's torque on the actuated joint.
+    fn energy_torque(&self, x: &[f64; 4]) -> f64 {
+        let g = &self.gains;
+        let (m, h) = joint_dynamics(&self.model, x);
+        let det = m[0][0] * m[1][1] - m[0][1] * m[0][1];
+        let de = joint_energy(&self.model, x) - self.top_energy;
+        let (qa, va, moo, mao, ha, ho) = match self.kind {
+            Underactuated::Acrobot => (wrap(x[1]), x[3], m[0][0], m[1][0], h[1], h[0]),
+            Underactuated::Pendubot => (wrap(x[0] - PI), x[2], m[1][1], m[0][1], h[0], h[1]),
+        };
+        let num = (-g.kv * va - g.kp * qa) * det + g.kd * (moo * ha - mao * ho);
+        let den = g.ke * de * det + g.kd * moo;
+        num / den
+    }
+}
+
+impl Controller for SwingUp {
+    fn torque(&mut self, t: f64, x: &[f64; 4]) -> [f64; 2] {
+        let cost = self.lqr.cost_to_go(x);
+        if self.in_lqr && cost > 10.0 * self.switch_cost {
+            self.in_lqr = false;
+        } else if !self.in_lqr && cost < self.switch_cost {
+            self.in_lqr = true;
+        }
+        if self.in_lqr {
+            return self.lqr.torque(t, x);
+        }
+        let tau = if t < self.gains.kick_time {
+            self.gains.kick
+        } else {
+            self.energy_torque(x)
+        };
+        match self.kind {
+            Underactuated::Acrobot => [0.0, tau],
+            Underactuated::Pendubot => [tau, 0.0],
+        }
+    }
+    fn mode(&self) -> &'static str {
+        if self.in_lqr {
+            "lqr"
+        } else {
+            "swing-up"
+        }
+    }
+    fn reset(&mut self) {
+        self.in_lqr = false;
     }
 }

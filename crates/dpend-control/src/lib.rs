@@ -11,14 +11,19 @@
 //! - [`controller`]: the [`Controller`] trait and its implementations (LQR,
 //!   PD and computed torque, open-loop tables);
 //! - [`closed_loop`]: a sampled controller on the plant through torque
-//!   limits, delay, a first-order torque response and seeded noise.
+//!   limits, delay, a first-order torque response and seeded noise;
+//! - [`metrics`]: the public acrobot/pendubot benchmark's metrics of a run.
 
 pub mod closed_loop;
 pub mod controller;
 pub mod lqr;
+pub mod metrics;
 pub mod riccati;
 
 pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace};
-pub use controller::{Controller, LqrController, Pd, TorqueTable};
+pub use controller::{
+    Controller, LqrController, Pd, SwingUp, SwingUpGains, TorqueTable, Underactuated,
+};
 pub use lqr::{design, operating_point, wrap, ControlError, Lqr, OperatingPoint, Target};
+pub use metrics::{metrics, Metrics};
 pub use riccati::{care, dare, discretize, RiccatiError, Solution};
