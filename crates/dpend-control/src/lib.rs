@@ -12,13 +12,16 @@
 //!   PD and computed torque, open-loop tables);
 //! - [`closed_loop`]: a sampled controller on the plant through torque
 //!   limits, delay, a first-order torque response and seeded noise;
-//! - [`metrics`]: the public acrobot/pendubot benchmark's metrics of a run.
+//! - [`metrics`]: the public acrobot/pendubot benchmark's metrics of a run;
+//! - [`robustness`]: success rates over ensembles of runs with the plant's
+//!   parameters off, noise or delay.
 
 pub mod closed_loop;
 pub mod controller;
 pub mod lqr;
 pub mod metrics;
 pub mod riccati;
+pub mod robustness;
 
 pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace};
 pub use controller::{
@@ -27,3 +30,4 @@ pub use controller::{
 pub use lqr::{design, operating_point, wrap, ControlError, Lqr, OperatingPoint, Target};
 pub use metrics::{metrics, Metrics};
 pub use riccati::{care, dare, discretize, RiccatiError, Solution};
+pub use robustness::{robustness, RobustnessRow, Stress};

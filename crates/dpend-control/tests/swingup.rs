@@ -161,3 +161,68 @@ fn metrics_by_hand_on_a_short_trajectory() {
     assert!(tip_height(&p, &tr.x[2]) > 0.45);
     assert_eq!(m.swingup_time, Some(1.0));
 }
+
+#[test]
+fn robustness_table_of_the_acrobot_swing_up() {
+    use dpend_control::{robustness, Controller, Stress};
+    let p = platform();
+    let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
+    let lqr = design(
+        &p,
+        Target::Equilibrium(UP_UP),
+        Input::Elbow,
+        &q,
+        &DMatrix::identity(1, 1),
+        Some(0.002),
+    )
+    .unwrap();
+    let make = || -> Box<dyn Controller> {
+        Box::new(
+            SwingUp::new(
+                p,
+                Underactuated::Acrobot,
+                SwingUpGains::PLATFORM_ACROBOT,
+                &lqr,
+            )
+            .unwrap(),
+        )
+    };
+    let plant = Plant {
+        pendulum: p,
+        friction: Friction::default(),
+    };
+    let opts = LoopOptions {
+        t_end: 15.0,
+        rate: 500.0,
+        input: Input::Elbow,
+        torque_limit: [6.0, 6.0],
+        ..LoopOptions::default()
+    };
+    let stresses = [
+        Stress::Nominal,
+        Stress::Model(0.25),
+        Stress::VelocityNoise(0.2),
+        Stress::Delay(0.2),
+    ];
+    let rows = robustness(&plant, &make, [0.0; 4], &opts, &stresses, 8, 7).unwrap();
+    for r in &rows {
+        eprintln!(
+            "{} {}: {}/{} {:?}",
+            r.stress.kind(),
+            r.stress.level(),
+            r.successes,
+            r.runs,
+            r.mean_swingup_time
+        );
+    }
+    // Without stress every run is the same deterministic success.
+    assert_eq!(rows[0].successes, 8);
+    // A 0.2 s delay (100 samples) loses every catch.
+    assert_eq!(rows[3].successes, 0);
+    // Reproducible: the same seed gives the same table.
+    let again = robustness(&plant, &make, [0.0; 4], &opts, &stresses, 8, 7).unwrap();
+    assert_eq!(rows, again);
+    // Bad requests.
+    assert!(robustness(&plant, &make, [0.0; 4], &opts, &[Stress::Model(1.5)], 8, 7).is_err());
+    assert!(robustness(&plant, &make, [0.0; 4], &opts, &stresses, 0, 7).is_err());
+}
