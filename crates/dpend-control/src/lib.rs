@@ -14,13 +14,15 @@
 //!   limits, delay, a first-order torque response and seeded noise;
 //! - [`metrics`]: the public acrobot/pendubot benchmark's metrics of a run;
 //! - [`robustness`]: success rates over ensembles of runs with the plant's
-//!   parameters off, noise or delay.
+//!   parameters off, noise or delay;
+//! - [`roa`]: regions of attraction of LQR designs over grids of starts.
 
 pub mod closed_loop;
 pub mod controller;
 pub mod lqr;
 pub mod metrics;
 pub mod riccati;
+pub mod roa;
 pub mod robustness;
 
 pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace};
@@ -30,4 +32,5 @@ pub use controller::{
 pub use lqr::{design, operating_point, wrap, ControlError, Lqr, OperatingPoint, Target};
 pub use metrics::{metrics, Metrics};
 pub use riccati::{care, dare, discretize, RiccatiError, Solution};
+pub use roa::{roa_map, RoaAxis, RoaOptions};
 pub use robustness::{robustness, RobustnessRow, Stress};

@@ -1,0 +1,250 @@
+//! Regions of attraction: from which starts does a controller bring the
+//! pendulum to its goal and keep it there?
+//!
+//! For every start of a grid (offsets of two state components from the
+//! target), the closed loop runs as [`crate::closed_loop::simulate`] runs it
+//! — sampled at `rate`, zero-order hold, torque limits, no noise — and the
+//! result is the time from which the state stays inside the goal box
+//! `|e_i| <= tolerance_i` (angles wrapped) until `t_end`, or NaN if it is
+//! not inside at the end. A run stops early once the LQR's cost to go
+//! `eᵀSe` falls below `settle` (a ball so small that the linear closed loop
+//! is exact to rounding and no torque limit is near): from there it
+//! converges, inside the box, for good. Rows of the grid run in parallel.
+//!
+//! The loop is specialised for linear state feedback `u = u* − K e` (the
+//! LQR), without noise or delay, so it runs at the speed of the bare model:
+//! one RK4 step per sample by default.
+
+use crate::controller::LqrController;
+use crate::lqr::{ControlError, Lqr};
+use dpend_analysis::linearize::Input;
+use dpend_models::{GeneralizedForces, Pendulum};
+use dpend_ode::System;
+use rayon::prelude::*;
+
+/// A grid axis over one state component's offset from the target.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoaAxis {
+    /// 0..=3: `q1, q2, q̇1, q̇2`.
+    pub component: usize,
+    /// First offset.
+    pub from: f64,
+    /// Last offset.
+    pub to: f64,
+    /// Number of points (>= 1).
+    pub n: usize,
+}
+
+impl RoaAxis {
+    /// The `k`-th offset (evenly spaced, both ends included).
+    pub fn value(&self, k: usize) -> f64 {
+        if self.n <= 1 {
+            self.from
+        } else {
+            self.from + (self.to - self.from) * k as f64 / (self.n - 1) as f64
+        }
+    }
+}
+
+/// What a region-of-attraction map computes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RoaOptions {
+    /// Run length, s (> 0).
+    pub t_end: f64,
+    /// Controller rate, Hz (> 0).
+    pub rate: f64,
+    /// RK4 steps per sample (>= 1).
+    pub substeps: usize,
+    /// Torque limit per joint, N m (> 0, inf for none).
+    pub torque_limit: [f64; 2],
+    /// The goal box around the target, per component (> 0).
+    pub tolerance: [f64; 4],
+    /// Stop a run once `eᵀSe` is below this (>= 0; 0 never stops early).
+    pub settle: f64,
+}
+
+impl Default for RoaOptions {
+    fn default() -> Self {
+        Self {
+            t_end: 5.0,
+            rate: 500.0,
+            substeps: 1,
+            torque_limit: [f64::INFINITY; 2],
+            tolerance: [0.05, 0.05, 0.5, 0.5],
+            settle: 1e-10,
+        }
+    }
+}
+
+struct Hold {
+    tau: [f64; 2],
+}
+
+impl GeneralizedForces for Hold {
+    #[inline(always)]
+    fn forces(&self, _t: f64, _y: &[f64; 4], _w: [f64; 2]) -> [f64; 2] {
+        [self.tau[0] - self.tau[1], self.tau[1]]
+    }
+}
+
+#[inline(always)]
+fn rk4<S: System<4>>(s: &S, y: [f64; 4], h: f64) -> [f64; 4] {
+    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| [0, 1, 2, 3].map(|i| y[i] + a * k[i]);
+    let k1 = s.rhs(0.0, &y);
+    let k2 = s.rhs(0.0, &add(&y, &k1, 0.5 * h));
+    let k3 = s.rhs(0.0, &add(&y, &k2, 0.5 * h));
+    let k4 = s.rhs(0.0, &add(&y, &k3, h));
+    let h6 = h / 6.0;
+    [0, 1, 2, 3].map(|i| dpend_ode::rk4::increment(y[i], k1[i], k2[i], k3[i], k4[i], h6))
+}
+
+/// The time from which one run stays in the goal box (NaN if it is not in
+/// it at the end).
+pub fn settle_time(
+    p: &Pendulum,
+    lqr: &LqrController,
+    input: Input,
+    x0: [f64; 4],
+    opts: &RoaOptions,
+) -> f64 {
+    let mut y = {
+        let [p1, p2] = p.momenta(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
+        [x0[0], x0[0] + x0[1], p1, p2]
+    };
+    let period = 1.0 / opts.rate;
+    let n = (opts.t_end * opts.rate).floor() as usize;
+    let mut entered: Option<f64> = None;
+    let mut lq = lqr.clone();
+    for k in 0..=n {
+        let t = k as f64 * period;
+        let [w1, w2] = p.velocities(&y);
+        let x = [y[0], y[1] - y[0], w1, w2 - w1];
+        if !x.iter().all(|v| v.is_finite()) {
+            return f64::NAN;
+        }
+        let e = lq.error(&x);
+        let inside = e
+            .iter()
+            .zip(&opts.tolerance)
+            .all(|(e, tol)| e.abs() <= *tol);
+        match (inside, entered) {
+            (true, None) => entered = Some(t),
+            (false, Some(_)) => entered = None,
+            _ => {}
+        }
+        if inside && lq.cost_to_go(&x) < opts.settle {
+            return entered.unwrap_or(t);
+        }
+        if k == n {
+            break;
+        }
+        let cmd = crate::controller::Controller::torque(&mut lq, t, &x);
+        let mask = match input {
+            Input::Shoulder => [1.0, 0.0],
+            Input::Elbow => [0.0, 1.0],
+            _ => [1.0, 1.0],
+        };
+        let tau =
+            [0, 1].map(|i| (cmd[i] * mask[i]).clamp(-opts.torque_limit[i], opts.torque_limit[i]));
+        let sys = p.with_forces(Hold { tau });
+        // The sample grid exactly as the general loop steps it.
+        let h = ((k + 1) as f64 * period - t) / opts.substeps as f64;
+        for _ in 0..opts.substeps {
+            y = rk4(&sys, y, h);
+        }
+    }
+    entered.unwrap_or(f64::NAN)
+}
+
+/// The region-of-attraction map of `lqr` on `p` (the plant, which may differ
+/// from the model the LQR was designed on) over the grid `x` × `y` (offsets
+/// from the LQR's operating point; the other components at the target).
+/// Row-major, `y.n` rows of `x.n` values: settle times (s) or NaN.
+///
+/// # Errors
+/// [`ControlError::Invalid`] for bad axes or options.
+pub fn roa_map(
+    p: &Pendulum,
+    lqr: &Lqr,
+    x: RoaAxis,
+    y: RoaAxis,
+    opts: &RoaOptions,
+) -> Result<Vec<f64>, ControlError> {
+    let bad = |field: &'static str, value: String, allowed: &str| {
+        Err(ControlError::Invalid {
+            field,
+            value,
+            allowed: allowed.into(),
+        })
+    };
+    for (name, a) in [("x", &x), ("y", &y)] {
+        if a.component > 3 {
+            return bad(name, a.component.to_string(), "component must be 0..=3");
+        }
+        if !(a.from.is_finite() && a.to.is_finite()) || a.n == 0 || a.n > 1 << 16 {
+            return bad(
+                name,
+                format!("{}..{} ({} points)", a.from, a.to, a.n),
+                "needs finite ends and 1..=65536 points",
+            );
+        }
+    }
+    if x.component == y.component {
+        return bad(
+            "y",
+            y.component.to_string(),
+            "must be another component than x's",
+        );
+    }
+    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
+        return bad(
+            "t_end",
+            opts.t_end.to_string(),
+            "must be a finite number > 0",
+        );
+    }
+    if !(opts.rate.is_finite() && opts.rate > 0.0) || opts.rate * opts.t_end > 1e7 {
+        return bad(
+            "rate",
+            opts.rate.to_string(),
+            "must be > 0 with at most 10⁷ samples per run",
+        );
+    }
+    if opts.substeps == 0 || opts.substeps > 1000 {
+        return bad("substeps", opts.substeps.to_string(), "must be in 1..=1000");
+    }
+    if opts.torque_limit.iter().any(|l| l.is_nan() || *l <= 0.0) {
+        return bad(
+            "torque_limit",
+            format!("{:?}", opts.torque_limit),
+            "must be > 0 (inf for none)",
+        );
+    }
+    if opts.tolerance.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        return bad(
+            "tolerance",
+            format!("{:?}", opts.tolerance),
+            "must be finite and > 0",
+        );
+    }
+    if !(opts.settle.is_finite() && opts.settle >= 0.0) {
+        return bad("settle", opts.settle.to_string(), "must be finite and >= 0");
+    }
+    let ctl = LqrController::new(lqr);
+    let x0 = lqr.point.x;
+    let input = lqr.point.input;
+    let rows: Vec<Vec<f64>> = (0..y.n)
+        .into_par_iter()
+        .map(|j| {
+            (0..x.n)
+                .map(|i| {
+                    let mut s = x0;
+                    s[x.component] += x.value(i);
+                    s[y.component] += y.value(j);
+                    settle_time(p, &ctl, input, s, opts)
+                })
+                .collect()
+        })
+        .collect();
+    Ok(rows.concat())
+}

@@ -1,0 +1,156 @@
+//! Regions of attraction against the general closed loop, and their shape.
+#![allow(clippy::unwrap_used)]
+
+use dpend_analysis::linearize::{Input, UP_UP};
+use dpend_control::{
+    design, roa_map, simulate, LoopOptions, LqrController, Plant, RoaAxis, RoaOptions, Target,
+};
+use dpend_models::{Friction, RigParams};
+use nalgebra::{dvector, DMatrix};
+
+#[test]
+fn settle_times_are_those_of_the_general_closed_loop() {
+    let p = RigParams::dfki_c0().pendulum().unwrap();
+    let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
+    let lqr = design(
+        &p,
+        Target::Equilibrium(UP_UP),
+        Input::Elbow,
+        &q,
+        &DMatrix::identity(1, 1),
+        Some(0.002),
+    )
+    .unwrap();
+    let opts = RoaOptions {
+        t_end: 3.0,
+        torque_limit: [1.5, 1.5],
+        settle: 0.0,
+        ..RoaOptions::default()
+    };
+    let ax = RoaAxis {
+        component: 0,
+        from: -0.6,
+        to: 0.6,
+        n: 7,
+    };
+    let ay = RoaAxis {
+        component: 1,
+        from: -0.6,
+        to: 0.6,
+        n: 5,
+    };
+    let map = roa_map(&p, &lqr, ax, ay, &opts).unwrap();
+    assert_eq!(map.len(), 35);
+    let plant = Plant {
+        pendulum: p,
+        friction: Friction::default(),
+    };
+    let lopts = LoopOptions {
+        t_end: 3.0,
+        rate: 500.0,
+        input: Input::Elbow,
+        torque_limit: [1.5, 1.5],
+        substeps: 1,
+        ..LoopOptions::default()
+    };
+    let (mut caught, mut lost) = (0, 0);
+    for j in 0..5 {
+        for i in 0..7 {
+            let x0 = [
+                lqr.point.x[0] + ax.value(i),
+                lqr.point.x[1] + ay.value(j),
+                0.0,
+                0.0,
+            ];
+            let mut c = LqrController::new(&lqr);
+            let tr = simulate(&plant, &mut c, x0, &lopts).unwrap();
+            // The time from which the trace stays in the box.
+            let inside: Vec<bool> =
+                tr.x.iter()
+                    .map(|x| {
+                        c.error(x)
+                            .iter()
+                            .zip(&opts.tolerance)
+                            .all(|(e, t)| e.abs() <= *t)
+                    })
+                    .collect();
+            let want = match inside.iter().rposition(|b| !b) {
+                None => 0.0,
+                Some(k) if k + 1 < inside.len() => tr.t[k + 1],
+                Some(_) => f64::NAN,
+            };
+            let got = map[j * 7 + i];
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "start {x0:?}: roa {got} vs closed loop {want}"
+            );
+            if got.is_nan() {
+                lost += 1
+            } else {
+                caught += 1
+            }
+        }
+    }
+    // The grid straddles the border of the region under 1.5 N m at the elbow.
+    assert!(caught > 0 && lost > 0, "caught {caught}, lost {lost}");
+}
+
+#[test]
+fn bad_grids_are_refused() {
+    let p = RigParams::dfki_c0().pendulum().unwrap();
+    let q = DMatrix::identity(4, 4);
+    let lqr = design(
+        &p,
+        Target::Equilibrium(UP_UP),
+        Input::Elbow,
+        &q,
+        &DMatrix::identity(1, 1),
+        None,
+    )
+    .unwrap();
+    let ax = RoaAxis {
+        component: 0,
+        from: -0.5,
+        to: 0.5,
+        n: 4,
+    };
+    let o = RoaOptions::default();
+    assert!(roa_map(&p, &lqr, ax, ax, &o).is_err());
+    assert!(roa_map(&p, &lqr, ax, RoaAxis { component: 4, ..ax }, &o).is_err());
+    assert!(roa_map(
+        &p,
+        &lqr,
+        ax,
+        RoaAxis {
+            component: 1,
+            n: 0,
+            ..ax
+        },
+        &o
+    )
+    .is_err());
+    assert!(roa_map(
+        &p,
+        &lqr,
+        ax,
+        RoaAxis {
+            component: 1,
+            to: f64::NAN,
+            ..ax
+        },
+        &o
+    )
+    .is_err());
+    let e = roa_map(
+        &p,
+        &lqr,
+        ax,
+        RoaAxis { component: 1, ..ax },
+        &RoaOptions {
+            torque_limit: [0.0, 1.0],
+            ..o
+        },
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("torque_limit"), "{e}");
+}
