@@ -28,6 +28,7 @@ pub mod npy;
 pub mod output;
 pub mod plot;
 pub mod poincare;
+pub mod replay;
 pub mod scenario;
 pub mod serve;
 pub mod signals;
@@ -116,6 +117,7 @@ pub fn main() -> ExitCode {
         cli::Command::Animate(args) => plot::animate(args),
         cli::Command::Map(args) => map::map(args),
         cli::Command::Merge(args) => merge::merge(args),
+        cli::Command::Replay(args) => replay::replay(args),
         cli::Command::Serve(args) => serve::serve(args),
     };
     match result {

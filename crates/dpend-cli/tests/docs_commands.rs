@@ -4,7 +4,8 @@
 //! of the indented code blocks that start with a command (`dpend`, `cargo`,
 //! `scripts/…`, `python3`, or environment assignments before one), with `\`
 //! continuations joined. Each runs under `bash -c` in a scratch folder that
-//! holds the repository's `examples/` and `scripts/`, with the `dpend` this
+//! holds the repository's `examples/` and `scripts/` (and a copy of
+//! `data/`, the rig recordings of docs/rig.md), with the `dpend` this
 //! test was built with first on PATH, and must exit 0 (or the code a
 //! trailing `# exit N` comment names).
 //!
@@ -232,6 +233,9 @@ fn scratch() -> (tempfile::TempDir, String) {
     for name in ["examples", "scripts", "e2e"] {
         std::os::unix::fs::symlink(root.join(name), dir.path().join(name)).expect("link");
     }
+    // The rig's recordings (docs/rig.md), copied: a command that writes
+    // beside them must not write into the repository.
+    copy_dir(&root.join("data"), &dir.path().join("data"));
     let bin = assert_cmd::cargo::cargo_bin("dpend");
     let bindir = bin.parent().expect("bin dir").to_path_buf();
     let path = format!(
@@ -240,6 +244,20 @@ fn scratch() -> (tempfile::TempDir, String) {
         std::env::var("PATH").unwrap_or_default()
     );
     (dir, path)
+}
+
+/// Copy the folder `from` to `to`, recursively.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).expect("create the copy");
+    for e in std::fs::read_dir(from).expect("read the folder") {
+        let e = e.expect("entry");
+        let target = to.join(e.file_name());
+        if e.file_type().expect("file type").is_dir() {
+            copy_dir(&e.path(), &target);
+        } else {
+            std::fs::copy(e.path(), &target).expect("copy");
+        }
+    }
 }
 
 /// Run `cmd` in `dir` under bash with `path`; the exit code, or None on

@@ -17,6 +17,8 @@
 //!   for several deflections (§6.3);
 //! - [`SpectrumPlot`]: the power spectrum of an angle, with its peaks and the
 //!   small-angle normal modes;
+//! - [`ReplayPlot`]: a rig's measured joint angles against a replay of its
+//!   torques (`dpend replay --png`), and the error;
 //! - [`animate`]: frames of the moving pendulum (rods, bobs sized by mass,
 //!   fading trails, a time and energy overlay), one or an ensemble, encoded
 //!   as GIF here or piped to `ffmpeg` for MP4/WebM.
@@ -50,6 +52,7 @@ pub use figures::linerr::{LinErrPlot, LinErrSeries};
 pub use figures::lyapunov::LyapunovPlot;
 pub use figures::phase::PhaseMatrix;
 pub use figures::poincare::PoincarePlot;
+pub use figures::replay::ReplayPlot;
 pub use figures::spectrum::SpectrumPlot;
 pub use figures::stiction::StictionPlot;
 pub use figures::timeseries::TimeSeries;

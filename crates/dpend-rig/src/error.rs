@@ -23,4 +23,14 @@ pub enum RigError {
         /// What is wrong.
         message: String,
     },
+    /// A replay that cannot be run or did not finish.
+    #[error("replay of {file}: {message}")]
+    Replay {
+        /// The log's path as given.
+        file: String,
+        /// The simulated time at fault, s, if one is.
+        t: Option<f64>,
+        /// What went wrong (naming the time and row where one is at fault).
+        message: String,
+    },
 }

@@ -3,12 +3,18 @@
 //! Lab double pendulums built from two motors (acrobots, pendubots) are
 //! described by the parameter files their identification writes
 //! ([`params`]: the model of `dpend_models::RigParams`) and record logs of
-//! time, angles, velocities and torques ([`log`]).
+//! time, angles, velocities and torques ([`log`]). [`replay`] drives the
+//! rig's model with a log's torques from its first measured state and
+//! measures how far the simulated angles stray from the measured ones.
 
 pub mod error;
 pub mod log;
 pub mod params;
+pub mod replay;
 
 pub use error::RigError;
 pub use log::{Layout, Log, Signals, TorqueSource};
 pub use params::{parse_params, read_params, write_params};
+pub use replay::{
+    replay, replay_signals, Hold, Method, Replay, ReplayOptions, RigForces, WindowError, WINDOWS,
+};

@@ -7,6 +7,7 @@ pub mod linerr;
 pub mod lyapunov;
 pub mod phase;
 pub mod poincare;
+pub mod replay;
 pub mod spectrum;
 pub mod stiction;
 pub mod timeseries;
