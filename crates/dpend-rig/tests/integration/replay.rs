@@ -203,24 +203,28 @@ fn the_real_recordings_replay_as_the_rigs_own_simulator_does() {
                     "tau_meas2"
                 ]
             );
-            if name == "trajectory_01" && label == "cf=0" {
-                // Without Coulomb friction the model swings over the top
-                // where the rig did not: chaotic, compared only in size.
+            // Without Coulomb friction trajectory_01's model swings over the
+            // top where the rig did not: chaotic after 2 s, compared there
+            // only in size.
+            let chaotic = name == "trajectory_01" && label == "cf=0";
+            if chaotic {
                 assert!(r.whole().rms.iter().all(|&e| e > 1.0), "{:?}", r.whole());
-                continue;
             }
             let windows = ["0.5", "1.0", "2.0", "whole"];
             for (w, key) in r.windows.iter().zip(windows) {
+                if chaotic && key == "whole" {
+                    continue;
+                }
                 let want = reference(name, label, key);
                 assert!(w.covered);
                 assert_eq!(w.rows as f64, want[0], "{name} {label} {key}");
                 let got = [w.rms[0], w.rms[1], w.max[0], w.max[1]];
                 // The two RK4s step different coordinates ((θ, p) here,
                 // (q, q̇) there), so their truncation errors differ; the
-                // largest difference seen is 1.7e-6 rad.
+                // largest difference seen is 1.7e-6 rad, most are below 1e-7.
                 for i in 0..4 {
                     assert!(
-                        (got[i] - want[1 + i]).abs() < 1e-5,
+                        (got[i] - want[1 + i]).abs() < 5e-6,
                         "{name} {label} {key}: {got:?} vs {want:?}"
                     );
                 }
