@@ -230,8 +230,7 @@ fn meta(
 
 fn summary(r: &Replay) -> serde_json::Value {
     let windows: Vec<serde_json::Value> = r
-        .windows
-        .iter()
+        .all_windows()
         .map(|w| {
             json!({
                 "window_s": w.window,

@@ -3,9 +3,11 @@
 //! Lab double pendulums built from two motors (acrobots, pendubots) are
 //! described by the parameter files their identification writes
 //! ([`params`]: the model of `dpend_models::RigParams`) and record logs of
-//! time, angles, velocities and torques ([`log`]). [`replay`] drives the
+//! time, angles, velocities and torques ([`log`]). [`replay()`] drives the
 //! rig's model with a log's torques from its first measured state and
-//! measures how far the simulated angles stray from the measured ones.
+//! measures how far the simulated angles stray from the measured ones
+//! ([`mod@replay`]: the model's forces, the holds, the integrators, the
+//! error windows).
 
 pub mod error;
 pub mod log;

@@ -26,7 +26,7 @@
 //! The start is row 0's measured angles and velocities. The result has the
 //! simulated `q1, q2, q̇1, q̇2` at every log row beside the measured ones,
 //! and the RMS and largest angle error per joint over the first 0.5 s, 1 s
-//! and 2 s and over the whole record ([`Replay::windows`]). Errors are plain
+//! and 2 s and over the whole record ([`Replay::windows`], [`Replay::whole`]). Errors are plain
 //! differences `q_sim − q_meas` (not wrapped to a turn: a replay that
 //! swings over where the rig did not is a whole turn off).
 //!
@@ -40,7 +40,7 @@
 //! let log = Log::parse(&csv, "still.csv")?;
 //! let r = replay(&RigParams::dfki_c0(), &log, &ReplayOptions::default())?;
 //! // Hanging still, no torque: it stays put.
-//! assert_eq!(r.whole().rms, [0.0, 0.0]);
+//! assert_eq!(r.whole.rms, [0.0, 0.0]);
 //! # Ok::<(), dpend_rig::RigError>(())
 //! ```
 
@@ -270,15 +270,16 @@ pub struct Replay {
     pub options: ReplayOptions,
     /// Integration work.
     pub stats: Stats,
-    /// The windows of [`WINDOWS`], then the whole record.
+    /// The errors over the windows of [`WINDOWS`].
     pub windows: Vec<WindowError>,
+    /// The errors over the whole record.
+    pub whole: WindowError,
 }
 
 impl Replay {
-    /// The whole record's errors.
-    pub fn whole(&self) -> &WindowError {
-        // `replay` always pushes the whole record last.
-        &self.windows[self.windows.len() - 1]
+    /// The windows of [`WINDOWS`], then the whole record.
+    pub fn all_windows(&self) -> impl Iterator<Item = &WindowError> {
+        self.windows.iter().chain(std::iter::once(&self.whole))
     }
 
     /// The error table as text, one row per window (what `dpend replay`
@@ -288,7 +289,7 @@ impl Replay {
             "{:<16} {:>6} {:>10} {:>10} {:>10} {:>10}\n",
             "window", "rows", "rms q1", "max q1", "rms q2", "max q2"
         );
-        for w in &self.windows {
+        for w in self.all_windows() {
             let label = if w.covered {
                 w.label()
             } else {
@@ -552,7 +553,7 @@ pub fn replay_signals(
     ];
     let t = s.t.clone();
     let duration = t[n - 1] - t[0];
-    let mut windows = Vec::with_capacity(WINDOWS.len() + 1);
+    let mut windows = Vec::with_capacity(WINDOWS.len());
     for &w in &WINDOWS {
         if w > duration {
             windows.push(WindowError {
@@ -569,7 +570,7 @@ pub fn replay_signals(
             });
         }
     }
-    windows.push(window_error(&t, &sim, &meas, n));
+    let whole = window_error(&t, &sim, &meas, n);
     Ok(Replay {
         file: file.to_string(),
         t,
@@ -581,5 +582,6 @@ pub fn replay_signals(
         options: *opts,
         stats,
         windows,
+        whole,
     })
 }

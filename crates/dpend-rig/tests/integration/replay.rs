@@ -103,12 +103,10 @@ fn a_noise_free_synthetic_log_replays_to_the_integration_error() {
         let log = Log::parse(&csv, "synthetic.csv").unwrap();
         // RK4 on the 2 ms grid: the atan's steep part (cf 100 / inertia,
         // about 2000 /s) at h λ near RK4's limit costs some 1e-4 rad.
-        let w = *replay(&rig, &log, &ReplayOptions::default())
-            .unwrap()
-            .whole();
+        let w = replay(&rig, &log, &ReplayOptions::default()).unwrap().whole;
         assert!(w.rms[0] < 1e-3 && w.rms[1] < 1e-3, "{w:?}");
         // Dopri5 stopping at every log time: the truth to its tolerance.
-        let w = *replay(&rig, &log, &dopri5(1e-11)).unwrap().whole();
+        let w = replay(&rig, &log, &dopri5(1e-11)).unwrap().whole;
         assert!(w.max[0] < 1e-7 && w.max[1] < 1e-7, "{w:?}");
     }
 }
@@ -128,7 +126,7 @@ fn a_noisy_synthetic_log_replays_at_the_noise_level() {
             let r = replay(&rig, &log, &opts).unwrap();
             // Against the noisy measurements: the noise itself, and the
             // noise of the start carried along (a few times the noise).
-            for (j, rms) in r.whole().rms.iter().enumerate() {
+            for (j, rms) in r.whole.rms.iter().enumerate() {
                 assert!(
                     (sq..4.0 * sq).contains(rms),
                     "seed {seed} joint {j}: rms {rms} for noise {sq}"
@@ -208,10 +206,11 @@ fn the_real_recordings_replay_as_the_rigs_own_simulator_does() {
             // only in size.
             let chaotic = name == "trajectory_01" && label == "cf=0";
             if chaotic {
-                assert!(r.whole().rms.iter().all(|&e| e > 1.0), "{:?}", r.whole());
+                assert!(r.whole.rms.iter().all(|&e| e > 1.0), "{:?}", r.whole);
             }
             let windows = ["0.5", "1.0", "2.0", "whole"];
-            for (w, key) in r.windows.iter().zip(windows) {
+            assert_eq!(r.all_windows().count(), windows.len());
+            for (w, key) in r.all_windows().zip(windows) {
                 if chaotic && key == "whole" {
                     continue;
                 }
@@ -238,7 +237,7 @@ fn the_issues_targets_on_trajectory_00() {
     let rig = read_params(&data("model_parameters.yml")).unwrap();
     let log = Log::read(&data("trajectory_00.csv")).unwrap();
     let [given, no_rotor, no_coulomb] =
-        ablations(rig).map(|(_, p)| *replay(&p, &log, &ReplayOptions::default()).unwrap().whole());
+        ablations(rig).map(|(_, p)| replay(&p, &log, &ReplayOptions::default()).unwrap().whole);
     // What the rig's own simulator reaches: 0.085 and 0.114 rad (the
     // issue's figures, to their three decimals).
     assert!(given.rms[0] < 0.0855, "{given:?}");
@@ -263,7 +262,7 @@ fn the_issues_targets_on_trajectory_00() {
             ..ReplayOptions::default()
         },
     ] {
-        let w = *replay(&rig, &log, &opts).unwrap().whole();
+        let w = replay(&rig, &log, &opts).unwrap().whole;
         for j in 0..2 {
             assert!((w.rms[j] - given.rms[j]).abs() < 0.003, "{opts:?}: {w:?}");
         }
@@ -274,7 +273,7 @@ fn the_issues_targets_on_trajectory_00() {
         torque: TorqueSource::Commanded,
         ..ReplayOptions::default()
     };
-    let w = *replay(&rig, &log, &commanded).unwrap().whole();
+    let w = replay(&rig, &log, &commanded).unwrap().whole;
     assert_eq!(replay(&rig, &log, &commanded).unwrap().used[5], "tau_con1");
     assert!(w.rms[0] > given.rms[0] && w.rms[1] > given.rms[1], "{w:?}");
 }
@@ -378,16 +377,16 @@ fn windows_longer_than_the_record_are_reported_as_such() {
     // 0.8 s: the 0.5 s window is covered, 1 s and 2 s are not.
     let log = Log::parse(&plain_log(401, 0.002, 0.0), "short.csv").unwrap();
     let r = replay(&rig, &log, &ReplayOptions::default()).unwrap();
-    let covered: Vec<bool> = r.windows.iter().map(|w| w.covered).collect();
+    let covered: Vec<bool> = r.all_windows().map(|w| w.covered).collect();
     assert_eq!(covered, [true, false, false, true]);
     assert_eq!(r.windows[0].rows, 251);
-    assert_eq!(r.whole().rows, 401);
+    assert_eq!(r.whole.rows, 401);
     let table = r.table();
     assert!(table.contains("longer than the record (0.8 s)"), "{table}");
     assert!(table.contains("whole (0.8 s)"), "{table}");
     // Released from rest at q = (0.1, 0.2): it swings, and the "measured"
     // angles stay put, so the errors are real.
-    assert!(r.whole().max[0] > 0.05);
+    assert!(r.whole.max[0] > 0.05);
 }
 
 #[test]
@@ -439,7 +438,7 @@ fn a_linear_hold_follows_a_smooth_torque_better_than_a_zero_order_hold() {
             hold,
             ..dopri5(1e-11)
         };
-        replay(&rig, &log, &opts).unwrap().whole().max
+        replay(&rig, &log, &opts).unwrap().whole.max
     };
     let (zoh, lin) = (err(Hold::Zoh), err(Hold::Linear));
     for j in 0..2 {
