@@ -12,9 +12,9 @@
 //! ```
 //!
 //! enters as `Q1 = u1 − u2`, `Q2 = u2`. The torque `τ_i(t)` comes from the
-//! log's rows on the log's own time grid: a zero-order hold (row k's value
-//! on `[t_k, t_{k+1})`, [`Hold::Zoh`]) or the straight line between rows k
-//! and k + 1 ([`Hold::Linear`]). Each log interval is integrated on its own
+//! log's rows (each clipped to `±tl_i`) on the log's own time grid: a
+//! zero-order hold (row k's value on `[t_k, t_{k+1})`, [`Hold::Zoh`]) or
+//! the straight line between rows k and k + 1 ([`Hold::Linear`]). Each log interval is integrated on its own
 //! (so the torque is smooth inside every integration), either
 //!
 //! - [`Method::Rk4`]: one classical RK4 step per log interval (what the
