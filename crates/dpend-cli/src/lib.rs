@@ -19,6 +19,7 @@ pub mod args;
 pub mod budget;
 pub mod classify;
 pub mod cli;
+pub mod control;
 pub mod error;
 pub mod linearize;
 pub mod lyapunov;
@@ -118,6 +119,7 @@ pub fn main() -> ExitCode {
         cli::Command::Map(args) => map::map(args),
         cli::Command::Merge(args) => merge::merge(args),
         cli::Command::Replay(args) => replay::replay(args),
+        cli::Command::Control(cmd) => control::control(cmd),
         cli::Command::Serve(args) => serve::serve(args),
     };
     match result {

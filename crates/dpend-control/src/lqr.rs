@@ -130,6 +130,12 @@ pub fn operating_point(
     // Generalised gravity forces (absolute): −G_i sin θ_i; in joint torques
     // τ1 − τ2 = G1 sin θ1, τ2 = G2 sin θ2 hold the pendulum.
     let need = [g1 * t1.sin() + g2 * t2.sin(), g2 * t2.sin()];
+    // At the equilibria the holding torques are exactly zero (not sin π).
+    let need = if matches!(target, Target::Equilibrium(_)) {
+        [0.0, 0.0]
+    } else {
+        need
+    };
     let tol = 1e-9 * (g1.abs() + g2.abs()).max(1e-300);
     let u: Vec<f64> = match input {
         Input::Shoulder => {

@@ -17,6 +17,8 @@
 //!   for several deflections (§6.3);
 //! - [`SpectrumPlot`]: the power spectrum of an angle, with its peaks and the
 //!   small-angle normal modes;
+//! - [`ControlPlot`]: a closed-loop run (`dpend control simulate --png`):
+//!   angles, velocities, torques with their limits, the LQR's stretch;
 //! - [`ReplayPlot`]: a rig's measured joint angles against a replay of its
 //!   torques (`dpend replay --png`), and the error;
 //! - [`animate`]: frames of the moving pendulum (rods, bobs sized by mass,
@@ -47,6 +49,7 @@ mod ticks;
 pub mod animate;
 
 pub use error::PlotError;
+pub use figures::control::ControlPlot;
 pub use figures::heatmap::{ColorScale, Heatmap, AUTO_LOG_DECADES};
 pub use figures::linerr::{LinErrPlot, LinErrSeries};
 pub use figures::lyapunov::LyapunovPlot;

@@ -1,6 +1,7 @@
 //! The figures, and what they share.
 
 pub(crate) mod colorbar;
+pub mod control;
 pub mod heatmap;
 pub(crate) mod legend;
 pub mod linerr;

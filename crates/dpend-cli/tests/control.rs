@@ -1,0 +1,263 @@
+//! `dpend control`, end to end: LQR designs, closed-loop runs, robustness
+//! tables, and bad input (exit 2, nothing written).
+
+use assert_cmd::Command;
+use nalgebra::DMatrix;
+use predicates::prelude::*;
+use std::path::Path;
+
+fn dpend() -> Command {
+    Command::cargo_bin("dpend").expect("binary")
+}
+
+fn files(dir: &Path) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(dir)
+        .expect("dir")
+        .map(|e| e.expect("entry").file_name().to_string_lossy().into_owned())
+        .collect();
+    v.sort();
+    v
+}
+
+fn matrix(v: &serde_json::Value) -> DMatrix<f64> {
+    let rows: Vec<Vec<f64>> = serde_json::from_value(v.clone()).expect("matrix");
+    let (n, m) = (rows.len(), rows[0].len());
+    DMatrix::from_fn(n, m, |i, j| rows[i][j])
+}
+
+#[test]
+fn lqr_json_is_a_stabilising_riccati_solution() {
+    for input in ["shoulder", "elbow", "both"] {
+        let out = dpend()
+            .args(["control", "lqr", "--about", "up-up", "--input", input])
+            .args(["--q", "10,10,1,1", "--r", "1", "--format", "json"])
+            .output()
+            .expect("run");
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let doc: serde_json::Value = serde_json::from_slice(&out.stdout).expect("json");
+        let (a, b, k, s) = (
+            matrix(&doc["A"]),
+            matrix(&doc["B"]),
+            matrix(&doc["K"]),
+            matrix(&doc["S"]),
+        );
+        let (q, r) = (matrix(&doc["Q"]), matrix(&doc["R"]));
+        // The CARE, evaluated here: AᵀS + SA − SBR⁻¹BᵀS + Q = 0, K = R⁻¹BᵀS.
+        let rinv = r.clone().try_inverse().expect("R");
+        let res = a.transpose() * &s + &s * &a - &s * &b * &rinv * b.transpose() * &s + &q;
+        assert!(
+            res.norm() < 1e-8 * s.norm(),
+            "{input}: residual {}",
+            res.norm()
+        );
+        assert!((&k - &rinv * b.transpose() * &s).norm() < 1e-10 * k.norm());
+        let eig = (&a - &b * &k).complex_eigenvalues();
+        assert!(eig.iter().all(|z| z.re < 0.0), "{input}: {eig}");
+        let printed: Vec<[f64; 2]> =
+            serde_json::from_value(doc["eigenvalues"].clone()).expect("eig");
+        let mut re: Vec<f64> = eig.iter().map(|z| z.re).collect();
+        let mut pre: Vec<f64> = printed.iter().map(|z| z[0]).collect();
+        re.sort_by(f64::total_cmp);
+        pre.sort_by(f64::total_cmp);
+        for (x, y) in re.iter().zip(&pre) {
+            assert!(
+                (x - y).abs() < 1e-8 * x.abs().max(1.0),
+                "{input}: {re:?} vs {pre:?}"
+            );
+        }
+        assert!(doc["residual"].as_f64().expect("residual") < 1e-10);
+    }
+    // Text and MATLAB formats.
+    dpend()
+        .args(["control", "lqr", "--input", "elbow"])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("K =")
+                .and(predicate::str::contains("closed-loop eigenvalues")),
+        );
+    dpend()
+        .args([
+            "control", "lqr", "--input", "both", "--period", "0.002", "--format", "matlab",
+        ])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("K = [")
+                .and(predicate::str::contains("% dpend control lqr: discrete")),
+        );
+}
+
+#[test]
+fn a_closed_loop_run_catches_the_pendulum_within_its_torque_limit() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (csv, png) = (dir.path().join("run.csv"), dir.path().join("run.png"));
+    dpend()
+        .args([
+            "control",
+            "simulate",
+            "--controller",
+            "lqr",
+            "--input",
+            "both",
+        ])
+        .args([
+            "--torque-limit",
+            "30",
+            "--t-end",
+            "6",
+            "--start",
+            "3.0,0.1,0,0",
+        ])
+        .arg("-o")
+        .arg(&csv)
+        .arg("--png")
+        .arg(&png)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("success yes"));
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header[0], "t");
+    let col = |name: &str| header.iter().position(|h| *h == name).expect(name);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 3001); // 6 s at 500 Hz, both ends
+    for r in &rows {
+        for j in 1..=2 {
+            let (cmd, app) = (r[col(&format!("tau{j}_cmd"))], r[col(&format!("tau{j}"))]);
+            assert!((app - cmd.clamp(-30.0, 30.0)).abs() < 1e-12, "{cmd} {app}");
+        }
+    }
+    let last = rows.last().expect("rows");
+    assert!((last[col("q1")] - std::f64::consts::PI).abs() < 1e-4 && last[col("q2")].abs() < 1e-4);
+    assert!(std::fs::metadata(&png).expect("png").len() > 10_000);
+    // JSON to stdout-free file, with the metrics.
+    let json = dir.path().join("run.json");
+    dpend()
+        .args([
+            "control",
+            "simulate",
+            "--controller",
+            "pd",
+            "--input",
+            "both",
+            "--about",
+            "down-down",
+        ])
+        .args([
+            "--start",
+            "0.3,-0.2,0,0",
+            "--kp",
+            "20,20",
+            "--kd",
+            "4,4",
+            "--t-end",
+            "3",
+            "-q",
+        ])
+        .arg("-o")
+        .arg(&json)
+        .assert()
+        .success();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(doc["controller"], "pd");
+    assert!(doc["metrics"]["max_torque"].as_f64().expect("max") > 0.0);
+}
+
+#[test]
+fn robustness_table_rows() {
+    let out = dpend()
+        .args([
+            "control",
+            "robustness",
+            "--controller",
+            "lqr",
+            "--input",
+            "both",
+            "--t-end",
+            "3",
+        ])
+        .args([
+            "--runs",
+            "3",
+            "--model-error",
+            "0.1",
+            "--velocity-noise",
+            "0.01",
+        ])
+        .args(["--torque-noise", "none", "--delays", "0.002"])
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(
+        lines[0],
+        "stress,level,successes,runs,rate,mean_swingup_time"
+    );
+    assert_eq!(lines.len(), 5, "{text}");
+    assert!(lines[1].starts_with("nominal,0,3,3,1,"), "{text}");
+}
+
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let out = dir.path().join("x.csv");
+    let cases: &[(&[&str], &str)] = &[
+        (&["--torque-limit", "0"], "torque_limit"),
+        (&["--torque-limit", "1,2,3"], "one value or two"),
+        (&["--noise", "-1,0"], "noise.angle"),
+        (&["--noise", "1"], "ANGLE,VELOCITY"),
+        (&["--delay", "20"], "shorter than the run"),
+        (&["--rate", "0"], "rate"),
+        (&["--t-end", "-1"], "t_end"),
+        (&["--q", "1,1,-1,1"], "positive semidefinite"),
+        (&["--q", "1,2,3"], "--q has 3 values"),
+        (&["--r", "0"], "positive definite"),
+        (&["--controller", "swingup", "--input", "both"], "acrobot"),
+        (&["--controller", "pd", "--computed-torque"], "--input both"),
+        (&["--controller", "table"], "--table-shoulder"),
+        (&["--start", "1,2"], "--start"),
+        (&["--elbow-torque", "constant:1"], "drives the joints"),
+        (&["--substeps", "0"], "substeps"),
+    ];
+    for (args, msg) in cases {
+        dpend()
+            .args(["control", "simulate"])
+            .args(*args)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(*msg));
+        assert!(
+            files(dir.path()).is_empty(),
+            "{args:?} left {:?}",
+            files(dir.path())
+        );
+    }
+    dpend()
+        .args([
+            "control", "lqr", "--m1", "1", "--g", "0", "--input", "elbow",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("not stabilisable"));
+    dpend()
+        .args(["control", "lqr", "--hold", "1,0", "--input", "elbow"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("needs a shoulder torque"));
+}
