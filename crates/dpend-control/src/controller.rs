@@ -28,8 +28,10 @@ pub trait Controller {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LqrController {
     x0: [f64; 4],
-    u0: Vec<f64>,
-    k: Vec<[f64; 4]>,
+    /// Holding torques and gain rows, one per input (`m` of them).
+    u0: [f64; 2],
+    k: [[f64; 4]; 2],
+    m: usize,
     input: Input,
     s: [[f64; 4]; 4],
 }
@@ -37,20 +39,26 @@ pub struct LqrController {
 impl LqrController {
     /// The controller of a design.
     pub fn new(lqr: &Lqr) -> Self {
-        let k = (0..lqr.solution.k.nrows())
-            .map(|i| [0, 1, 2, 3].map(|j| lqr.solution.k[(i, j)]))
-            .collect();
+        let m = lqr.solution.k.nrows().min(2);
+        let mut k = [[0.0; 4]; 2];
+        let mut u0 = [0.0; 2];
+        for i in 0..m {
+            k[i] = [0, 1, 2, 3].map(|j| lqr.solution.k[(i, j)]);
+            u0[i] = lqr.point.u.get(i).copied().unwrap_or(0.0);
+        }
         let s = [0, 1, 2, 3].map(|i| [0, 1, 2, 3].map(|j| lqr.solution.s[(i, j)]));
         Self {
             x0: lqr.point.x,
-            u0: lqr.point.u.clone(),
+            u0,
             k,
+            m,
             input: lqr.point.input,
             s,
         }
     }
 
     /// The state error `x − x*`, angles wrapped.
+    #[inline]
     pub fn error(&self, x: &[f64; 4]) -> [f64; 4] {
         [
             wrap(x[0] - self.x0[0]),
@@ -61,8 +69,14 @@ impl LqrController {
     }
 
     /// The cost to go `eᵀ S e` of the state error (the LQR's region test).
+    #[inline]
     pub fn cost_to_go(&self, x: &[f64; 4]) -> f64 {
-        let e = self.error(x);
+        self.cost_of_error(&self.error(x))
+    }
+
+    /// `eᵀ S e` of a state error.
+    #[inline]
+    pub fn cost_of_error(&self, e: &[f64; 4]) -> f64 {
         let mut c = 0.0;
         for i in 0..4 {
             for j in 0..4 {
@@ -71,18 +85,22 @@ impl LqrController {
         }
         c
     }
+
+    /// The joint torques `[τ1, τ2]` for the state error `e`.
+    #[inline]
+    pub fn torque_of_error(&self, e: &[f64; 4]) -> [f64; 2] {
+        let mut u = [0.0; 2];
+        for i in 0..self.m {
+            let row = &self.k[i];
+            u[i] = self.u0[i] - (row[0] * e[0] + row[1] * e[1] + row[2] * e[2] + row[3] * e[3]);
+        }
+        OperatingPoint::torques(self.input, &u[..self.m])
+    }
 }
 
 impl Controller for LqrController {
     fn torque(&mut self, _t: f64, x: &[f64; 4]) -> [f64; 2] {
-        let e = self.error(x);
-        let u: Vec<f64> = self
-            .k
-            .iter()
-            .zip(&self.u0)
-            .map(|(row, u0)| u0 - (0..4).map(|j| row[j] * e[j]).sum::<f64>())
-            .collect();
-        OperatingPoint::torques(self.input, &u)
+        self.torque_of_error(&self.error(x))
     }
     fn mode(&self) -> &'static str {
         "lqr"

@@ -114,7 +114,11 @@ pub fn settle_time(
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
     let mut entered: Option<f64> = None;
-    let mut lq = lqr.clone();
+    let mask = match input {
+        Input::Shoulder => [1.0, 0.0],
+        Input::Elbow => [0.0, 1.0],
+        _ => [1.0, 1.0],
+    };
     for k in 0..=n {
         let t = k as f64 * period;
         let [w1, w2] = p.velocities(&y);
@@ -122,7 +126,7 @@ pub fn settle_time(
         if !x.iter().all(|v| v.is_finite()) {
             return f64::NAN;
         }
-        let e = lq.error(&x);
+        let e = lqr.error(&x);
         let inside = e
             .iter()
             .zip(&opts.tolerance)
@@ -132,20 +136,23 @@ pub fn settle_time(
             (false, Some(_)) => entered = None,
             _ => {}
         }
-        if inside && lq.cost_to_go(&x) < opts.settle {
+        if inside && lqr.cost_of_error(&e) < opts.settle {
             return entered.unwrap_or(t);
         }
         if k == n {
             break;
         }
-        let cmd = crate::controller::Controller::torque(&mut lq, t, &x);
-        let mask = match input {
-            Input::Shoulder => [1.0, 0.0],
-            Input::Elbow => [0.0, 1.0],
-            _ => [1.0, 1.0],
-        };
-        let tau =
-            [0, 1].map(|i| (cmd[i] * mask[i]).clamp(-opts.torque_limit[i], opts.torque_limit[i]));
+        // As the general loop: the command of the measured (here exact) state,
+        // a non-finite one taken as 0, masked to the inputs, clipped.
+        let cmd = lqr.torque_of_error(&e);
+        let tau = [0, 1].map(|i| {
+            let c = if cmd[i].is_finite() {
+                cmd[i] * mask[i]
+            } else {
+                0.0
+            };
+            c.clamp(-opts.torque_limit[i], opts.torque_limit[i])
+        });
         let sys = p.with_forces(Hold { tau });
         // The sample grid exactly as the general loop steps it.
         let h = ((k + 1) as f64 * period - t) / opts.substeps as f64;
