@@ -7,9 +7,14 @@
 //! result is the time from which the state stays inside the goal box
 //! `|e_i| <= tolerance_i` (angles wrapped) until `t_end`, or NaN if it is
 //! not inside at the end. A run stops early once the LQR's cost to go
-//! `eᵀSe` falls below `settle` (a ball so small that the linear closed loop
-//! is exact to rounding and no torque limit is near): from there it
-//! converges, inside the box, for good. Rows of the grid run in parallel.
+//! `eᵀSe` falls below `settle · c_box`, where `c_box = min_i tol_i² /
+//! (S⁻¹)_ii` makes `{eᵀSe <= c_box}` the largest level set of the cost to go
+//! inside the goal box: the cost to go never grows along the linear closed
+//! loop, so a start inside that ellipsoid stays inside the box; at the
+//! default `settle = 10⁻⁴` the ellipsoid is a hundred times smaller than the
+//! box in every direction, where the nonlinear terms are of relative size
+//! 10⁻⁴ and the torque is far from any limit. Rows of the grid run in
+//! parallel.
 //!
 //! The loop is specialised for linear state feedback `u = u* − K e` (the
 //! LQR), without noise or delay, so it runs at the speed of the bare model:
@@ -59,7 +64,9 @@ pub struct RoaOptions {
     pub torque_limit: [f64; 2],
     /// The goal box around the target, per component (> 0).
     pub tolerance: [f64; 4],
-    /// Stop a run once `eᵀSe` is below this (>= 0; 0 never stops early).
+    /// Stop a run once `eᵀSe` is below this fraction of the largest cost to
+    /// go whose level set fits in the goal box (in [0, 1); 0 never stops
+    /// early).
     pub settle: f64,
 }
 
@@ -71,7 +78,7 @@ impl Default for RoaOptions {
             substeps: 1,
             torque_limit: [f64::INFINITY; 2],
             tolerance: [0.05, 0.05, 0.5, 0.5],
-            settle: 1e-10,
+            settle: 1e-4,
         }
     }
 }
@@ -106,7 +113,9 @@ pub fn settle_time(
     input: Input,
     x0: [f64; 4],
     opts: &RoaOptions,
+    c_box: f64,
 ) -> f64 {
+    let settle = opts.settle * c_box;
     let mut y = {
         let [p1, p2] = p.momenta(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
         [x0[0], x0[0] + x0[1], p1, p2]
@@ -136,7 +145,7 @@ pub fn settle_time(
             (false, Some(_)) => entered = None,
             _ => {}
         }
-        if inside && lqr.cost_of_error(&e) < opts.settle {
+        if inside && lqr.cost_of_error(&e) < settle {
             return entered.unwrap_or(t);
         }
         if k == n {
@@ -161,6 +170,19 @@ pub fn settle_time(
         }
     }
     entered.unwrap_or(f64::NAN)
+}
+
+/// `min_i tol_i² / (S⁻¹)_ii`: the largest `c` whose level set `eᵀSe <= c`
+/// lies in the box `|e_i| <= tol_i` (0 if S is singular).
+pub fn box_cost(lqr: &Lqr, tol: &[f64; 4]) -> f64 {
+    let Some(inv) = lqr.solution.s.clone().try_inverse() else {
+        return 0.0;
+    };
+    (0..4)
+        .map(|i| tol[i] * tol[i] / inv[(i, i)])
+        .filter(|c| c.is_finite() && *c > 0.0)
+        .fold(f64::INFINITY, f64::min)
+        .min(f64::MAX)
 }
 
 /// The region-of-attraction map of `lqr` on `p` (the plant, which may differ
@@ -234,10 +256,11 @@ pub fn roa_map(
             "must be finite and > 0",
         );
     }
-    if !(opts.settle.is_finite() && opts.settle >= 0.0) {
-        return bad("settle", opts.settle.to_string(), "must be finite and >= 0");
+    if !(opts.settle.is_finite() && (0.0..1.0).contains(&opts.settle)) {
+        return bad("settle", opts.settle.to_string(), "must be in [0, 1)");
     }
     let ctl = LqrController::new(lqr);
+    let c_box = box_cost(lqr, &opts.tolerance);
     let x0 = lqr.point.x;
     let input = lqr.point.input;
     let rows: Vec<Vec<f64>> = (0..y.n)
@@ -248,7 +271,7 @@ pub fn roa_map(
                     let mut s = x0;
                     s[x.component] += x.value(i);
                     s[y.component] += y.value(j);
-                    settle_time(p, &ctl, input, s, opts)
+                    settle_time(p, &ctl, input, s, opts, c_box)
                 })
                 .collect()
         })

@@ -154,3 +154,53 @@ fn bad_grids_are_refused() {
     .unwrap_err();
     assert!(e.to_string().contains("torque_limit"), "{e}");
 }
+
+#[test]
+fn stopping_early_inside_the_small_ellipsoid_changes_no_settle_time() {
+    let p = RigParams::dfki_c0().pendulum().unwrap();
+    let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
+    let lqr = design(
+        &p,
+        Target::Equilibrium(UP_UP),
+        Input::Elbow,
+        &q,
+        &DMatrix::identity(1, 1),
+        Some(0.002),
+    )
+    .unwrap();
+    let ax = RoaAxis {
+        component: 0,
+        from: -0.5,
+        to: 0.5,
+        n: 9,
+    };
+    let ay = RoaAxis {
+        component: 1,
+        from: -0.5,
+        to: 0.5,
+        n: 9,
+    };
+    let full = RoaOptions {
+        t_end: 5.0,
+        torque_limit: [2.0, 2.0],
+        settle: 0.0,
+        ..RoaOptions::default()
+    };
+    let early = RoaOptions {
+        settle: 1e-4,
+        ..full
+    };
+    let a = roa_map(&p, &lqr, ax, ay, &full).unwrap();
+    let b = roa_map(&p, &lqr, ax, ay, &early).unwrap();
+    assert_eq!(
+        a.iter().filter(|v| v.is_nan()).count(),
+        b.iter().filter(|v| v.is_nan()).count()
+    );
+    for (x, y) in a.iter().zip(&b) {
+        assert!(
+            x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()),
+            "{x} vs {y}"
+        );
+    }
+    assert!(a.iter().any(|v| v.is_nan()) && a.iter().any(|v| !v.is_nan()));
+}
