@@ -23,4 +23,17 @@ pub enum RigError {
         /// What is wrong.
         message: String,
     },
+    /// A filter that cannot be designed or applied.
+    #[error("filter: {message}")]
+    Filter {
+        /// What is wrong, with the values at fault and their allowed range.
+        message: String,
+    },
+    /// An identification that cannot be run, or whose result is not a
+    /// usable parameter set.
+    #[error("identification: {message}")]
+    Fit {
+        /// What is wrong, naming the parameter, option or file at fault.
+        message: String,
+    },
 }

@@ -3,9 +3,15 @@
 //! Lab double pendulums built from two motors (acrobots, pendubots) are
 //! described by the parameter files their identification writes
 //! ([`params`]: the model of `dpend_models::RigParams`) and record logs of
-//! time, angles, velocities and torques ([`log`]).
+//! time, angles, velocities and torques ([`log`]). [`identify`] fits the
+//! parameters a recording can determine (least squares on the dynamics
+//! written linear in its base parameters), from angles and torques
+//! low-passed without phase lag and differentiated on the log's own time
+//! stamps ([`filter`]).
 
 pub mod error;
+pub mod filter;
+pub mod identify;
 pub mod log;
 pub mod params;
 

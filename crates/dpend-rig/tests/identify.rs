@@ -1,0 +1,685 @@
+//! The filter against SciPy and NumPy, the regressor against the rig's own
+//! equations and dpend's pendulum, identification of a synthetic log made
+//! by dpend from known parameters, and the targets on the real recordings
+//! (`data/dfki/`).
+//!
+//! The SciPy/NumPy reference values are `tests/data/scipy_filter.txt`;
+//! regenerate them with
+//! `python3 scripts/filter_reference.py > crates/dpend-rig/tests/data/scipy_filter.txt`
+//! (NumPy and SciPy needed; the file's first line names the versions).
+
+#![allow(clippy::unwrap_used)]
+
+use dpend_models::{RigParams, RIG_COULOMB_SHARPNESS};
+use dpend_ode::{solve, Dop853, Dopri5Options, Output};
+use dpend_rig::filter::{derivative, lfilter_zi, Butterworth};
+use dpend_rig::identify::{
+    base_parameters, fit, fitted_params, parse_fix, prepare, regressor, torque_rmse, Known,
+    Preprocess, Status, BASE_KEYS,
+};
+use dpend_rig::{read_params, Log, RigError};
+use std::collections::HashMap;
+use std::path::PathBuf;
+
+fn repo(path: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+}
+
+/// The fixture's lines: `KIND ARGS` → values.
+fn scipy() -> HashMap<String, Vec<f64>> {
+    let text = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/scipy_filter.txt"),
+    )
+    .unwrap();
+    text.lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let (k, v) = l.split_once(" : ").unwrap();
+            let v = v.split(' ').map(|x| x.parse::<f64>().unwrap()).collect();
+            (k.trim().to_string(), v)
+        })
+        .collect()
+}
+
+fn max_abs(v: &[f64]) -> f64 {
+    v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
+}
+
+fn assert_close(what: &str, got: &[f64], want: &[f64], rel: f64) {
+    assert_eq!(got.len(), want.len(), "{what}: lengths");
+    let scale = max_abs(want).max(1e-300);
+    let worst = got
+        .iter()
+        .zip(want)
+        .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()))
+        / scale;
+    eprintln!("{what}: worst relative difference {worst:.2e}");
+    for (k, (g, w)) in got.iter().zip(want).enumerate() {
+        assert!(
+            (g - w).abs() <= rel * scale,
+            "{what}[{k}]: {g} vs SciPy's {w} (scale {scale})"
+        );
+    }
+}
+
+#[test]
+fn butterworth_designs_match_scipy() {
+    let r = scipy();
+    let mut n = 0;
+    for (key, b) in r.iter().filter(|(k, _)| k.starts_with("butter.b ")) {
+        let args: Vec<f64> = key[9..].split(' ').map(|x| x.parse().unwrap()).collect();
+        let f = Butterworth::low_pass(args[0] as usize, args[1], args[2]).unwrap();
+        let rest = &key[9..];
+        assert_close(key, &f.b, b, 1e-13);
+        assert_close(
+            &format!("butter.a {rest}"),
+            &f.a,
+            &r[&format!("butter.a {rest}")],
+            1e-13,
+        );
+        // The steady state of SciPy's coefficients (it depends on their
+        // last bits: Σa is tiny at a low cut-off) against the exact
+        // solution of lfilter_zi's system, and against SciPy's LU solution
+        // of it, which loses up to ~1e-10 there (condition number ~1e8).
+        let zi = lfilter_zi(b, &r[&format!("butter.a {rest}")]);
+        assert_close(
+            &format!("zi.exact {rest}"),
+            &zi,
+            &r[&format!("zi.exact {rest}")],
+            1e-14,
+        );
+        assert_close(&format!("zi {rest}"), &zi, &r[&format!("zi {rest}")], 1e-9);
+        n += 1;
+    }
+    assert_eq!(n, 8, "the fixture's designs");
+}
+
+#[test]
+fn filtfilt_matches_scipy() {
+    let r = scipy();
+    let x = &r["signal.x"];
+    let mut n = 0;
+    for (key, y) in r.iter().filter(|(k, _)| k.starts_with("filtfilt.y ")) {
+        let args: Vec<f64> = key[11..].split(' ').map(|x| x.parse().unwrap()).collect();
+        let f = Butterworth::low_pass(args[0] as usize, args[1], args[2]).unwrap();
+        let got = f.filtfilt(&x[..y.len()]).unwrap();
+        // Order 8 loses a few more digits in the recursion (6e-12).
+        assert_close(key, &got, y, 2e-11);
+        n += 1;
+    }
+    assert_eq!(n, 6);
+    // One sample fewer than SciPy's shortest input is refused, as SciPy does.
+    let f = Butterworth::low_pass(2, 10.0, 100.0).unwrap();
+    assert_eq!(f.padlen(), 9);
+    let e = f.filtfilt(&x[..9]).unwrap_err().to_string();
+    assert!(e.contains("more than 9"), "{e}");
+}
+
+#[test]
+fn derivative_matches_numpy_gradient() {
+    let r = scipy();
+    let d = derivative(&r["gradient.t"], &r["gradient.f"]).unwrap();
+    assert_close("gradient", &d, &r["gradient.d"], 1e-12);
+}
+
+#[test]
+fn designs_outside_their_range_are_refused() {
+    let e = |o: usize, fc: f64, fs: f64| Butterworth::low_pass(o, fc, fs).unwrap_err();
+    assert!(e(0, 5.0, 500.0).to_string().contains("order 0"));
+    assert!(e(9, 5.0, 500.0).to_string().contains("1 to 8"));
+    assert!(e(4, 250.0, 500.0).to_string().contains("below half"));
+    assert!(e(4, -1.0, 500.0).to_string().contains("> 0"));
+    assert!(e(4, f64::NAN, 500.0).to_string().contains("cut-off"));
+    assert!(e(4, 5.0, 0.0).to_string().contains("rate"));
+    // Order 8 at a cut-off 1/1000 of the rate: the transfer function's
+    // coefficients no longer hold a low-pass (SciPy returns them anyway).
+    let err = e(8, 0.25, 500.0);
+    assert!(
+        matches!(err, RigError::Filter { .. }) && err.to_string().contains("lower the order"),
+        "{err}"
+    );
+}
+
+/// Second order on non-uniform grids: the error falls 4x when the grid
+/// (jittered the same way) is refined 2x, at the interior and at the ends.
+#[test]
+fn derivative_is_second_order_on_jittered_grids() {
+    let f = |t: f64| (3.0 * t).sin() + t * t * t;
+    let df = |t: f64| 3.0 * (3.0 * t).cos() + 3.0 * t * t;
+    // Spacings h (1 + s[i mod 4]): the same uneven pattern at both ends on
+    // every refinement (n − 1 a multiple of 4).
+    let s = [0.0, 0.5, -0.3, 0.2];
+    let errors = |h: f64| {
+        let n = (1.0 / h).round() as usize + 1;
+        let mut t = vec![0.0; n];
+        for i in 1..n {
+            t[i] = t[i - 1] + h * (1.0 + s[i % 4]);
+        }
+        let v: Vec<f64> = t.iter().map(|&t| f(t)).collect();
+        let d = derivative(&t, &v).unwrap();
+        let err: Vec<f64> = t.iter().zip(&d).map(|(t, d)| (d - df(*t)).abs()).collect();
+        let interior = err[1..n - 1].iter().fold(0.0f64, |m, e| m.max(*e));
+        [interior, err[0], err[n - 1]]
+    };
+    let (a, b) = (errors(1.0 / 40.0), errors(1.0 / 80.0));
+    for (k, (ea, eb)) in a.iter().zip(b).enumerate() {
+        let order = (ea / eb).log2();
+        assert!((1.8..2.3).contains(&order), "part {k}: order {order}");
+    }
+    // Exact for a quadratic, however uneven the grid.
+    let t = [0.0, 0.001, 0.1, 0.13, 0.5, 0.51];
+    let v: Vec<f64> = t.iter().map(|t| 2.0 - t + 4.0 * t * t).collect();
+    for (t, d) in t.iter().zip(derivative(&t, &v).unwrap()) {
+        assert!((d - (8.0 * t - 1.0)).abs() < 1e-9, "{t}: {d}");
+    }
+    assert!(derivative(&[0.0, 1.0], &[0.0, 1.0]).is_err());
+    assert!(derivative(&[0.0, 1.0, 1.0], &[0.0, 1.0, 2.0]).is_err());
+}
+
+/// A seeded generator of uniform and normal numbers (splitmix64).
+struct Rng(u64);
+
+impl Rng {
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn uniform(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn normal(&mut self) -> f64 {
+        let u1 = self.uniform(f64::EPSILON, 1.0);
+        let u2 = self.uniform(0.0, 1.0);
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+/// A rig unlike the DFKI one in every base parameter, with gr = 1.
+fn other_rig() -> RigParams {
+    RigParams {
+        m1: 0.9,
+        m2: 0.4,
+        l1: 0.25,
+        l2: 0.35,
+        r1: 0.11,
+        r2: 0.2,
+        i1: 0.02,
+        i2: 0.021,
+        ir: 3e-4,
+        gr: 1.0,
+        b1: 0.02,
+        b2: 0.007,
+        cf1: 0.05,
+        cf2: 0.03,
+        tl1: 5.0,
+        tl2: 5.0,
+        g: 9.8,
+    }
+}
+
+/// τ from the rig's model as the issue writes it (module doc of
+/// `dpend_models::rig`): `M q̈ + C q̇ − G + F`.
+fn rig_torque(p: &RigParams, q: [f64; 2], qd: [f64; 2], qdd: [f64; 2]) -> [f64; 2] {
+    let m = p.joint_mass_matrix(q[1]);
+    let k = p.m2 * p.l1 * p.r2;
+    let s2 = q[1].sin();
+    let c = [
+        [-2.0 * k * s2 * qd[1], -k * s2 * qd[1]],
+        [k * s2 * qd[0], 0.0],
+    ];
+    let s12 = (q[0] + q[1]).sin();
+    let g = [
+        -p.m1 * p.g * p.r1 * q[0].sin() - p.m2 * p.g * (p.l1 * q[0].sin() + p.r2 * s12),
+        -p.m2 * p.g * p.r2 * s12,
+    ];
+    let f = [
+        p.b1 * qd[0] + p.cf1 * (RIG_COULOMB_SHARPNESS * qd[0]).atan(),
+        p.b2 * qd[1] + p.cf2 * (RIG_COULOMB_SHARPNESS * qd[1]).atan(),
+    ];
+    let mut tau = [0.0; 2];
+    for i in 0..2 {
+        tau[i] =
+            m[i][0] * qdd[0] + m[i][1] * qdd[1] + c[i][0] * qd[0] + c[i][1] * qd[1] - g[i] + f[i];
+    }
+    tau
+}
+
+fn y_theta(y: &[[f64; 9]; 2], theta: &[f64; 9]) -> [f64; 2] {
+    [0, 1].map(|e| y[e].iter().zip(theta).map(|(a, b)| a * b).sum())
+}
+
+#[test]
+fn the_regressor_is_the_rigs_equations() {
+    let mut rng = Rng(15);
+    for p in [RigParams::dfki_c0(), other_rig()] {
+        let known = Known::of(&p);
+        let theta = base_parameters(&p);
+        for _ in 0..200 {
+            let q = [rng.uniform(-4.0, 4.0), rng.uniform(-4.0, 4.0)];
+            let qd = [rng.uniform(-10.0, 10.0), rng.uniform(-10.0, 10.0)];
+            let qdd = [rng.uniform(-50.0, 50.0), rng.uniform(-50.0, 50.0)];
+            let want = rig_torque(&p, q, qd, qdd);
+            let got = y_theta(&regressor(&known, q, qd, qdd), &theta);
+            let scale = want[0].abs().max(want[1].abs()).max(1.0);
+            for e in 0..2 {
+                assert!(
+                    (got[e] - want[e]).abs() <= 1e-12 * scale,
+                    "τ{}: {} vs {} at {q:?} {qd:?} {qdd:?}",
+                    e + 1,
+                    got[e],
+                    want[e]
+                );
+            }
+        }
+    }
+}
+
+/// The same through dpend's absolute-angle pendulum (canonical momenta):
+/// for a random state and torques, its accelerations put into the
+/// regressor give back the torques.
+#[test]
+fn the_regressor_inverts_dpends_pendulum() {
+    use dpend_ode::System;
+    let mut rng = Rng(42);
+    for rig in [RigParams::dfki_c0(), other_rig()] {
+        let known = Known::of(&rig);
+        let theta = base_parameters(&rig);
+        for _ in 0..100 {
+            let q = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+            let qd = [rng.uniform(-8.0, 8.0), rng.uniform(-8.0, 8.0)];
+            let tau = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+            let fr = |v: f64, b: f64, cf: f64| b * v + cf * (RIG_COULOMB_SHARPNESS * v).atan();
+            let f = [fr(qd[0], rig.b1, rig.cf1), fr(qd[1], rig.b2, rig.cf2)];
+            // Joint torques net of friction as generalised forces in
+            // absolute angles: Q1 = u1 − u2, Q2 = u2.
+            let u = [tau[0] - f[0], tau[1] - f[1]];
+            let p = rig
+                .pendulum()
+                .unwrap()
+                .with_forces(move |_t: f64, _y: &[f64; 4], _w: [f64; 2]| [u[0] - u[1], u[1]]);
+            let (w1, w2) = (qd[0], qd[0] + qd[1]);
+            let y = p
+                .canonical_from_velocities([q[0], q[0] + q[1], w1, w2])
+                .unwrap();
+            let dy = p.rhs(0.0, &y);
+            // p = M(Δ) ω: ṗ = Ṁ ω + M ω̇, Ṁ = −K sin Δ Δ̇ off the diagonal.
+            let delta = y[0] - y[1];
+            let m = p.mass_matrix(delta);
+            let k = p.coefficients()[2];
+            let md = -k * delta.sin() * (w1 - w2);
+            let r = [dy[2] - md * w2, dy[3] - md * w1];
+            let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+            let a1 = (m[1][1] * r[0] - m[0][1] * r[1]) / det;
+            let a2 = (m[0][0] * r[1] - m[1][0] * r[0]) / det;
+            let qdd = [a1, a2 - a1];
+            let got = y_theta(&regressor(&known, q, qd, qdd), &theta);
+            for e in 0..2 {
+                assert!(
+                    (got[e] - tau[e]).abs() <= 1e-11,
+                    "τ{}: {} vs {}",
+                    e + 1,
+                    got[e],
+                    tau[e]
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn fitted_parameters_map_back_to_the_rigs_keys() {
+    for rig in [RigParams::dfki_c0(), other_rig()] {
+        let theta = base_parameters(&rig);
+        let back = fitted_params(&theta, &rig).unwrap();
+        for (k, (a, b)) in dpend_models::RIG_KEYS
+            .iter()
+            .zip(rig.values().iter().zip(back.values()))
+        {
+            assert!((a - b).abs() <= 1e-14 * a.abs().max(1e-3), "{k}: {a} {b}");
+        }
+        // Another split of the same base parameters: the same dynamics.
+        let other = RigParams {
+            m2: rig.m2 * 1.5,
+            m1: rig.m1 * 0.5,
+            ..rig
+        };
+        let split = fitted_params(&theta, &other).unwrap();
+        let (bt, st) = (base_parameters(&split), theta);
+        for j in 0..9 {
+            assert!((bt[j] - st[j]).abs() <= 1e-14, "{}", BASE_KEYS[j]);
+        }
+    }
+    // An estimate that is no pendulum is refused, naming why.
+    let mut theta = base_parameters(&RigParams::dfki_c0());
+    theta[1] = -0.1;
+    let e = fitted_params(&theta, &RigParams::dfki_c0())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("not a valid rig"), "{e}");
+}
+
+#[test]
+fn fix_lists_are_checked() {
+    assert_eq!(parse_fix("").unwrap(), vec![]);
+    assert_eq!(
+        parse_fix("Ir=0,L1=0.05").unwrap(),
+        vec![(2, 0.0), (0, 0.05)]
+    );
+    for (text, what) in [
+        ("b3=1", "`b3` is not a base parameter"),
+        ("l1=1", "did you mean `L1`?"),
+        ("b1", "not KEY=VALUE"),
+        ("b1=x", "finite number"),
+        ("b1=inf", "finite number"),
+        ("cf1=-0.1", "must be >= 0"),
+        ("b1=1,b1=2", "held twice"),
+    ] {
+        let e = parse_fix(text).unwrap_err().to_string();
+        assert!(e.contains(what), "{text}: {e}");
+    }
+}
+
+/// A log in the plain layout: time, pos1, pos2, vel1, vel2, tau1, tau2.
+fn plain_log(rows: &[[f64; 7]]) -> String {
+    let mut s = String::from("time,pos1,pos2,vel1,vel2,tau1,tau2\n");
+    for r in rows {
+        let line: Vec<String> = r.iter().map(|v| format!("{v:?}")).collect();
+        s.push_str(&line.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Simulate `rig` (dpend's pendulum with the rig's friction and a
+/// multi-sine torque as generalised forces) and sample it at about 500 Hz
+/// with jittered stamps and a gap, with seeded noise on the angles and
+/// torques.
+fn synthetic_log(rig: &RigParams, seed: u64, t_end: f64) -> String {
+    let torque = |t: f64| -> [f64; 2] {
+        let w = std::f64::consts::TAU;
+        [
+            0.5 * (w * 0.45 * t).sin()
+                + 0.35 * (w * 1.3 * t + 1.0).sin()
+                + 0.25 * (w * 2.2 * t + 2.0).sin(),
+            0.3 * (w * 0.8 * t + 0.5).sin()
+                + 0.2 * (w * 1.7 * t + 1.5).sin()
+                + 0.12 * (w * 2.9 * t).sin(),
+        ]
+    };
+    let r = *rig;
+    let friction = move |v: f64, b: f64, cf: f64| b * v + cf * (RIG_COULOMB_SHARPNESS * v).atan();
+    let p = rig
+        .pendulum()
+        .unwrap()
+        .with_forces(move |t: f64, _y: &[f64; 4], w: [f64; 2]| {
+            let tau = torque(t);
+            let (qd1, qd2) = (w[0], w[1] - w[0]);
+            let u1 = tau[0] - friction(qd1, r.b1, r.cf1);
+            let u2 = tau[1] - friction(qd2, r.b2, r.cf2);
+            [u1 - u2, u2]
+        });
+    let mut rng = Rng(seed);
+    let mut stamps = Vec::new();
+    let mut k = 0usize;
+    loop {
+        // A gap of 6 missing samples at 3 s.
+        if k == 1500 {
+            k += 6;
+        }
+        let t = 0.002 * k as f64 + rng.uniform(-2e-4, 2e-4);
+        if t > t_end {
+            break;
+        }
+        stamps.push(t.max(0.0));
+        k += 1;
+    }
+    let y0 = p.canonical_from_velocities([0.0; 4]).unwrap();
+    let mut s = Dop853::new(
+        p,
+        0.0,
+        y0,
+        t_end,
+        Dopri5Options::with_tol(1e-11, 1e-11).unwrap(),
+    )
+    .unwrap();
+    let sol = solve(&mut s, &Output::At(stamps.clone()), &[]).unwrap();
+    let rows: Vec<[f64; 7]> = sol
+        .t
+        .iter()
+        .zip(&sol.y)
+        .map(|(&t, y)| {
+            let [w1, w2] = p.velocities(y);
+            let tau = torque(t);
+            [
+                t,
+                y[0] + 6e-5 * rng.normal(),
+                y[1] - y[0] + 6e-5 * rng.normal(),
+                w1,
+                w2 - w1,
+                tau[0] + 0.01 * rng.normal(),
+                tau[1] + 0.01 * rng.normal(),
+            ]
+        })
+        .collect();
+    plain_log(&rows)
+}
+
+/// Identification of a log dpend made from known parameters recovers them
+/// within a few standard errors.
+#[test]
+fn identification_recovers_a_synthetic_rigs_parameters() {
+    let rig = other_rig();
+    let text = synthetic_log(&rig, 7, 20.0);
+    let log = Log::parse(&text, "synthetic.csv").unwrap();
+    let pre = Preprocess {
+        cutoff: 10.0,
+        ..Preprocess::default()
+    };
+    let known = Known::of(&rig);
+    let data = prepare(&log, &known, &pre).unwrap();
+    assert_eq!(data.gaps, 1);
+    let f = fit(std::slice::from_ref(&data), &[]).unwrap();
+    let truth = base_parameters(&rig);
+    for j in 0..9 {
+        let (se, hac) = (f.std_error[j].unwrap(), f.std_error_hac[j].unwrap());
+        eprintln!(
+            "{:4} {:12.6e} ± {:9.2e} (hac {:9.2e}) truth {:12.6e}  z = {:6.2} (hac {:6.2})",
+            BASE_KEYS[j],
+            f.theta[j],
+            se,
+            hac,
+            truth[j],
+            (f.theta[j] - truth[j]) / se,
+            (f.theta[j] - truth[j]) / hac
+        );
+    }
+    eprintln!(
+        "cond {} scaled {} sigma {}",
+        f.condition, f.condition_scaled, f.sigma
+    );
+    for j in 0..9 {
+        assert_eq!(f.status[j], Status::Fitted);
+        let se = f.std_error_hac[j].unwrap();
+        let z = (f.theta[j] - truth[j]) / se;
+        assert!(z.abs() < 4.0, "{}: z = {z}", BASE_KEYS[j]);
+        let rel = (f.theta[j] / truth[j] - 1.0).abs();
+        assert!(rel < 0.05, "{}: off by {rel}", BASE_KEYS[j]);
+    }
+    // What the residuals' correlation does to the plain standard errors:
+    // the truth lies many of them away (8.9 for mr2 here).
+    let worst = (0..9)
+        .map(|j| ((f.theta[j] - truth[j]) / f.std_error[j].unwrap()).abs())
+        .fold(0.0f64, f64::max);
+    assert!(worst > 4.0, "{worst}");
+    // The fit explains the torques to 0.01 N m of the 0.5-1 N m they reach.
+    let e = torque_rmse(&data, &f.theta);
+    assert!(e.total < 0.012, "{e:?}");
+}
+
+fn dfki(name: &str, known: &Known, pre: &Preprocess) -> dpend_rig::identify::Prepared {
+    let log = Log::read(&repo(&format!("data/dfki/{name}.csv"))).unwrap();
+    prepare(&log, known, pre).unwrap()
+}
+
+/// The torque RMSE on `b` of a fit on `a`, and of the given parameters.
+fn cross(a: usize, b: usize) -> (f64, f64, dpend_rig::identify::Fit) {
+    let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
+    let known = Known::of(&prior);
+    let pre = Preprocess::default();
+    let name = |k: usize| format!("trajectory_0{k}");
+    let (da, db) = (dfki(&name(a), &known, &pre), dfki(&name(b), &known, &pre));
+    let f = fit(&[da], &[]).unwrap();
+    let fitted = torque_rmse(&db, &f.theta).total;
+    let given = torque_rmse(&db, &base_parameters(&prior)).total;
+    eprintln!("fitted on {a}: torque RMSE on {b} {fitted:.4} N m, the given file's {given:.4}");
+    (fitted, given, f)
+}
+
+/// The issue's target: fitted on one recording, the torque RMSE on the
+/// other no larger than that of the parameter file identified for the rig
+/// (defaults: order 4, 5 Hz). Fitted on trajectory_01: 0.137 N m on
+/// trajectory_00 against the file's 0.141.
+#[test]
+fn fitted_on_trajectory_01_predicts_trajectory_00_as_well_as_the_rigs_file() {
+    let (fitted, given, f) = cross(1, 0);
+    assert!(fitted <= given, "{fitted} > {given}");
+    assert!(f.warnings.is_empty(), "{:?}", f.warnings);
+    assert!(f.status.iter().all(|s| *s == Status::Fitted));
+}
+
+/// The other way round the target is not met, and cannot be by a fit on
+/// trajectory_00 alone: both joints are driven there at one frequency
+/// (1.6 Hz), where inertia and gravity trade off (−ω² L1 against g mr1),
+/// and the fit lands on a lighter pendulum that predicts trajectory_01
+/// (driven at 0.8 Hz) much worse than the file (0.216 against 0.083 N m;
+/// docs/identification.md). What the report must do is say that the
+/// estimate is doubtful: three estimates come out negative and are held at
+/// their bound. (If a better method meets the target here, this test fails:
+/// update it and the documented numbers.)
+#[test]
+fn trajectory_00_alone_does_not_determine_the_rig() {
+    let (fitted, given, f) = cross(0, 1);
+    assert!(fitted > 2.0 * given, "{fitted} vs {given}");
+    let at_bound: Vec<&str> = (0..9)
+        .filter(|&j| f.status[j] == Status::AtBound)
+        .map(|j| BASE_KEYS[j])
+        .collect();
+    assert_eq!(at_bound, ["Ir", "b1", "cf1"]);
+    assert_eq!(f.warnings.len(), 3, "{:?}", f.warnings);
+    // The gravity moment of link 1 comes out a fifth of the file's, many
+    // (correlation-allowing) standard errors away.
+    let prior = base_parameters(&read_params(&repo("data/dfki/model_parameters.yml")).unwrap());
+    assert!((prior[3] - f.theta[3]) > 10.0 * f.std_error_hac[3].unwrap());
+}
+
+/// Gaps in the time stamps and the ends lose the filter's transient; bad
+/// logs and options are refused naming the file.
+#[test]
+fn prepare_trims_ends_and_gaps_and_refuses_what_it_cannot_filter() {
+    let rows: Vec<[f64; 7]> = (0..3000)
+        .map(|k| {
+            let t = 0.002 * k as f64 + if k >= 1000 { 0.05 } else { 0.0 };
+            let q = (2.0 * t).sin();
+            [t, q, 0.5 * q, 0.0, 0.0, 0.1 * q, 0.05 * q]
+        })
+        .collect();
+    let log = Log::parse(&plain_log(&rows), "gap.csv").unwrap();
+    let known = Known::of(&RigParams::dfki_c0());
+    let d = prepare(&log, &known, &Preprocess::default()).unwrap();
+    assert_eq!((d.rows, d.gaps), (3000, 1));
+    let trim = Butterworth::low_pass(4, 5.0, d.rate).unwrap().transient();
+    assert_eq!(d.trim, trim);
+    let (t_gap0, t_gap1) = (rows[999][0], rows[1000][0]);
+    assert!(d.t.iter().all(|&t| t >= trim && t <= rows[2999][0] - trim));
+    assert!(d.t.iter().all(|&t| t < t_gap0 - trim || t > t_gap1 + trim));
+    // Everything else is kept (to within a sample at each cut).
+    let span = rows[2999][0] - 4.0 * trim - (t_gap1 - t_gap0);
+    assert!(
+        ((d.len() as f64) * 0.002 - span).abs() < 0.01,
+        "{}",
+        d.len()
+    );
+    // The derivatives on the filtered stamps: sin(2t) is well below 5 Hz.
+    for (k, &t) in d.t.iter().enumerate().step_by(97) {
+        assert!((d.qd[0][k] - 2.0 * (2.0 * t).cos()).abs() < 1e-3, "{t}");
+        assert!((d.qdd[0][k] + 4.0 * (2.0 * t).sin()).abs() < 1e-2, "{t}");
+    }
+    let e = |pre: Preprocess| prepare(&log, &known, &pre).unwrap_err().to_string();
+    let msg = e(Preprocess {
+        cutoff: 300.0,
+        ..Preprocess::default()
+    });
+    assert!(
+        msg.contains("gap.csv") && msg.contains("below half"),
+        "{msg}"
+    );
+    let msg = e(Preprocess {
+        torque: dpend_rig::TorqueSource::Commanded,
+        ..Preprocess::default()
+    });
+    assert!(msg.contains("plain layout"), "{msg}");
+    let msg = e(Preprocess {
+        trim: Some(4.0),
+        ..Preprocess::default()
+    });
+    assert!(msg.contains("no samples are left"), "{msg}");
+    let short = Log::parse(&plain_log(&rows[..12]), "short.csv").unwrap();
+    let msg = prepare(&short, &known, &Preprocess::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        msg.contains("short.csv") && msg.contains("more than 15"),
+        "{msg}"
+    );
+}
+
+/// Held parameters stay where they are put; the rest is fitted as if they
+/// were known, and a regressor column that is zero is refused by name.
+#[test]
+fn held_parameters_and_unmoving_joints() {
+    let rig = other_rig();
+    let known = Known::of(&rig);
+    let log = Log::parse(&synthetic_log(&rig, 3, 8.0), "s.csv").unwrap();
+    let pre = Preprocess {
+        cutoff: 10.0,
+        ..Preprocess::default()
+    };
+    let d = prepare(&log, &known, &pre).unwrap();
+    let truth = base_parameters(&rig);
+    let fix = parse_fix("b1=0.02,cf1=0.05").unwrap();
+    let f = fit(std::slice::from_ref(&d), &fix).unwrap();
+    assert_eq!((f.theta[5], f.theta[7]), (0.02, 0.05));
+    assert_eq!((f.status[5], f.status[7]), (Status::Fixed, Status::Fixed));
+    assert!(f.std_error[5].is_none() && f.estimated.len() == 7);
+    for j in f.estimated.iter().copied() {
+        assert!(
+            (f.theta[j] / truth[j] - 1.0).abs() < 0.05,
+            "{}",
+            BASE_KEYS[j]
+        );
+    }
+    // A shoulder held still: b1 and cf1 have zero columns.
+    let rows: Vec<[f64; 7]> = (0..2000)
+        .map(|k| {
+            let t = 0.002 * k as f64;
+            [t, 0.0, (3.0 * t).sin(), 0.0, 0.0, 0.3, (3.0 * t).sin()]
+        })
+        .collect();
+    let still = Log::parse(&plain_log(&rows), "still.csv").unwrap();
+    let d = prepare(&still, &known, &Preprocess::default()).unwrap();
+    let e = fit(std::slice::from_ref(&d), &[]).unwrap_err().to_string();
+    assert!(
+        e.contains("cannot determine L1 (= I1 + m2 l1²), mr1 (= m1 r1 + m2 l1), b1, cf1")
+            && e.contains("shoulder never moves"),
+        "{e}"
+    );
+    // Held, they leave the elbow's parameters to fit: the fit goes through.
+    let f = fit(&[d], &parse_fix("L1=0.05,mr1=0.2,b1=0,cf1=0").unwrap()).unwrap();
+    let held = f.status.iter().filter(|s| **s == Status::Fixed).count();
+    assert_eq!((held, f.theta[0], f.theta[3]), (4, 0.05, 0.2));
+}
