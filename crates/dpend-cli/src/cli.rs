@@ -90,4 +90,12 @@ pub enum Command {
     Merge(crate::merge::MergeArgs),
     /// The live browser view: a local web server (127.0.0.1:8080 by default) showing the pendulum computed by dpend.
     Serve(crate::serve::ServeArgs),
+    /// Fit a lab rig's parameters to measured logs (least squares on its base parameters) and write them as a parameter file (YAML), with a report: estimates and standard errors, what the data cannot separate, the torque RMSE on logs not used in the fit.
+    ///
+    /// Angles and torques are low-passed without phase lag (Butterworth
+    /// forward-backward, --order, --cutoff) and differentiated on the logs'
+    /// time stamps. The masses and lengths, which no recording of the
+    /// joints' motion determines, come from the prior file (--params); see
+    /// docs/identification.md.
+    Identify(crate::identify::IdentifyArgs),
 }

@@ -20,6 +20,7 @@ pub mod budget;
 pub mod classify;
 pub mod cli;
 pub mod error;
+pub mod identify;
 pub mod linearize;
 pub mod lyapunov;
 pub mod map;
@@ -117,6 +118,7 @@ pub fn main() -> ExitCode {
         cli::Command::Map(args) => map::map(args),
         cli::Command::Merge(args) => merge::merge(args),
         cli::Command::Serve(args) => serve::serve(args),
+        cli::Command::Identify(args) => identify::identify(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,7 +4,8 @@
 //! of the indented code blocks that start with a command (`dpend`, `cargo`,
 //! `scripts/…`, `python3`, or environment assignments before one), with `\`
 //! continuations joined. Each runs under `bash -c` in a scratch folder that
-//! holds the repository's `examples/` and `scripts/`, with the `dpend` this
+//! holds the repository's `examples/`, `scripts/` and `data/` (the rig
+//! recordings `dpend identify` reads), with the `dpend` this
 //! test was built with first on PATH, and must exit 0 (or the code a
 //! trailing `# exit N` comment names).
 //!
@@ -229,7 +230,7 @@ fn scratch() -> (tempfile::TempDir, String) {
     let dir = tempfile::tempdir().expect("scratch");
     let root = root();
     #[cfg(unix)]
-    for name in ["examples", "scripts", "e2e"] {
+    for name in ["examples", "scripts", "e2e", "data"] {
         std::os::unix::fs::symlink(root.join(name), dir.path().join(name)).expect("link");
     }
     let bin = assert_cmd::cargo::cargo_bin("dpend");

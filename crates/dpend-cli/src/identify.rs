@@ -1,0 +1,440 @@
+//! `dpend identify`: the rig's base parameters from measured logs (least
+//! squares, `dpend_rig::identify`), written as a parameter file the other
+//! commands read, with a report of the estimates, what the data cannot
+//! separate, and the torque RMSE on logs not used in the fit.
+
+use crate::error::{note, say, UsageError};
+use crate::output::Staged;
+use clap::{Args, ValueEnum};
+use dpend::models::RigParams;
+use dpend_rig::identify::{
+    base_parameters, fit, fitted_params, parse_fix, prepare, provenance, replay_validation, sig,
+    torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status, TorqueRmse, BASE_KEYS,
+    BASE_MEANING, BASE_UNITS,
+};
+use dpend_rig::{read_params, write_params, Log, RigError, TorqueSource};
+use serde_json::json;
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Which torque column the fit explains.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum TorqueArg {
+    /// The torque the motors report (tau_meas1/2; tau1/2 in the plain layout).
+    Measured,
+    /// The commanded torque (tau_con1/2; the platform layout only).
+    Commanded,
+}
+
+/// Report format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ReportFormat {
+    /// A table of the estimates, the warnings and the validation.
+    Text,
+    /// One JSON document with the same.
+    Json,
+}
+
+/// `dpend identify`.
+#[derive(Debug, Args)]
+pub struct IdentifyArgs {
+    /// A log to fit (CSV: the platform's columns, or time,pos1,pos2,vel1,vel2,tau1,tau2); repeat the flag to fit several logs together.
+    #[arg(long = "log", value_name = "FILE.csv", required = true)]
+    pub logs: Vec<PathBuf>,
+    /// The prior parameter file (YAML): l1, gr and g for the fit, m1, m2, l1, l2, gr, tl1, tl2 and g for the fitted file, its values beside the estimates.
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: PathBuf,
+    /// The fitted parameter file to write (YAML; written whole or not at all).
+    #[arg(long, short = 'o', value_name = "FILE.yml")]
+    pub output: PathBuf,
+    /// A log to validate on, not used in the fit: the torque RMSE of the fit and of the prior; repeatable.
+    #[arg(long = "validate", value_name = "FILE.csv")]
+    pub validate: Vec<PathBuf>,
+    /// Cut-off of the zero-phase Butterworth low-pass, Hz, > 0 and below half each log's mean rate.
+    #[arg(long, value_name = "HZ", default_value_t = 5.0)]
+    pub cutoff: f64,
+    /// Order of the Butterworth low-pass (each of its two passes), 1 to 8.
+    #[arg(long, value_name = "N", default_value_t = 4)]
+    pub order: usize,
+    /// Hold base parameters at given values: KEY=VALUE[,...], keys L1 (= I1 + m2 l1²), I2, Ir, mr1 (= m1 r1 + m2 l1), mr2 (= m2 r2), b1, b2, cf1, cf2, SI units (e.g. b1=0.001,cf2=0.078); repeatable.
+    #[arg(long, value_name = "KEY=VALUE,...")]
+    pub fix: Vec<String>,
+    /// Which torque the fit explains.
+    #[arg(long, value_enum, default_value_t = TorqueArg::Measured)]
+    pub torque: TorqueArg,
+    /// Format of the report on stdout.
+    #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
+    pub format: ReportFormat,
+    /// No notes on stderr (the report still goes to stdout).
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+fn usage_of(e: RigError) -> anyhow::Error {
+    UsageError(e.to_string()).into()
+}
+
+/// One validation log's result.
+struct Validation {
+    data: Prepared,
+    fitted: TorqueRmse,
+    prior: TorqueRmse,
+    replay: Option<ReplayValidation>,
+    also_fitted: bool,
+}
+
+fn same_file(a: &Path, b: &Path) -> bool {
+    match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => a == b,
+    }
+}
+
+/// `dpend identify`.
+///
+/// # Errors
+/// A usage error (exit 2) for a bad flag, log, parameter file or a fit the
+/// data cannot give; an I/O error (exit 1) when the output cannot be written.
+pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
+    let prior = read_params(&args.params).map_err(usage_of)?;
+    let mut fix = Vec::new();
+    for text in &args.fix {
+        for (i, v) in parse_fix(text).map_err(|e| UsageError(format!("--fix: {e}")))? {
+            if fix.iter().any(|(j, _)| *j == i) {
+                return Err(UsageError(format!("--fix: `{}` is held twice", BASE_KEYS[i])).into());
+            }
+            fix.push((i, v));
+        }
+    }
+    let pre = Preprocess {
+        order: args.order,
+        cutoff: args.cutoff,
+        torque: match args.torque {
+            TorqueArg::Measured => TorqueSource::Measured,
+            TorqueArg::Commanded => TorqueSource::Commanded,
+        },
+        trim: None,
+    };
+    // The filter's own checks say what is wrong with the values; these
+    // name the flags before any log is read.
+    if !(1..=dpend_rig::filter::MAX_ORDER).contains(&pre.order) {
+        return Err(UsageError(format!(
+            "--order {} is not one of 1 to {}",
+            pre.order,
+            dpend_rig::filter::MAX_ORDER
+        ))
+        .into());
+    }
+    if !(pre.cutoff.is_finite() && pre.cutoff > 0.0) {
+        return Err(UsageError(format!(
+            "--cutoff {} must be a finite number of Hz > 0 (and below half each log's rate)",
+            pre.cutoff
+        ))
+        .into());
+    }
+    // Fail on an unwritable output before the work; dropped unwritten on
+    // any error below.
+    let staged = Staged::new(&args.output)?;
+    let known = Known::of(&prior);
+    let read = |path: &Path| -> anyhow::Result<Prepared> {
+        let log = Log::read(path).map_err(usage_of)?;
+        prepare(&log, &known, &pre).map_err(usage_of)
+    };
+    let data: Vec<Prepared> = args
+        .logs
+        .iter()
+        .map(|p| read(p))
+        .collect::<anyhow::Result<_>>()?;
+    // The validation logs are read before the fit: a bad one fails fast.
+    let mut checks = Vec::new();
+    for path in &args.validate {
+        let log = Log::read(path).map_err(usage_of)?;
+        let d = prepare(&log, &known, &pre).map_err(usage_of)?;
+        checks.push((path, log, d));
+    }
+    let result = fit(&data, &fix).map_err(usage_of)?;
+    let fitted = fitted_params(&result.theta, &prior).map_err(usage_of)?;
+    let theta_prior = base_parameters(&prior);
+    let validations: Vec<Validation> = checks
+        .into_iter()
+        .map(|(path, log, d)| Validation {
+            fitted: torque_rmse(&d, &result.theta),
+            prior: torque_rmse(&d, &theta_prior),
+            replay: replay_validation(&log, &fitted, pre.torque),
+            also_fitted: args.logs.iter().any(|l| same_file(l, path)),
+            data: d,
+        })
+        .collect();
+    let in_sample: Vec<(TorqueRmse, TorqueRmse)> = data
+        .iter()
+        .map(|d| (torque_rmse(d, &result.theta), torque_rmse(d, &theta_prior)))
+        .collect();
+    let model_notes = fitted.pendulum().map(|p| p.warnings()).unwrap_or_default();
+    let logs: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
+    let log_refs: Vec<&str> = logs.iter().map(String::as_str).collect();
+    let header = provenance(&log_refs, &args.params.display().to_string(), &pre, &result);
+    let text = write_params(&fitted, &header);
+    {
+        let mut f = staged.file();
+        f.write_all(text.as_bytes())?;
+    }
+    staged.commit()?;
+    let report = Report {
+        args,
+        prior: &prior,
+        pre: &pre,
+        fit: &result,
+        data: &data,
+        in_sample: &in_sample,
+        validations: &validations,
+        model_notes: &model_notes,
+    };
+    match args.format {
+        ReportFormat::Text => {
+            let out = report.text();
+            say!("{}", out.trim_end());
+        }
+        ReportFormat::Json => say!("{}", report.json()),
+    }
+    if !args.quiet {
+        note!(
+            "wrote {} ({} base parameters fitted, {} held)",
+            args.output.display(),
+            result.estimated.len(),
+            9 - result.estimated.len()
+        );
+    }
+    Ok(())
+}
+
+struct Report<'a> {
+    args: &'a IdentifyArgs,
+    prior: &'a RigParams,
+    pre: &'a Preprocess,
+    fit: &'a Fit,
+    data: &'a [Prepared],
+    in_sample: &'a [(TorqueRmse, TorqueRmse)],
+    validations: &'a [Validation],
+    model_notes: &'a [String],
+}
+
+fn rmse_json(e: &TorqueRmse) -> serde_json::Value {
+    json!({"shoulder": e.joint[0], "elbow": e.joint[1], "total": e.total})
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(sig).unwrap_or_else(|| "-".into())
+}
+
+impl Report<'_> {
+    fn log_line(d: &Prepared) -> String {
+        format!(
+            "{}: {} rows at {} Hz, {} gap(s), {} samples kept ({} s left out at the ends and \
+             about each gap); columns {}, {}, {}, {}, {}",
+            d.file,
+            d.rows,
+            sig(d.rate),
+            d.gaps,
+            d.len(),
+            sig(d.trim),
+            d.columns[0],
+            d.columns[1],
+            d.columns[2],
+            d.columns[5],
+            d.columns[6]
+        )
+    }
+
+    fn text(&self) -> String {
+        let f = self.fit;
+        let prior = base_parameters(self.prior);
+        let mut o = String::new();
+        let _ = writeln!(
+            o,
+            "dpend identify: {} log(s), {} equations; {} torque; zero-phase Butterworth order {} \
+             at {} Hz",
+            self.data.len(),
+            f.equations,
+            self.pre.torque.name(),
+            self.pre.order,
+            self.pre.cutoff
+        );
+        for d in self.data {
+            let _ = writeln!(o, "  {}", Self::log_line(d));
+        }
+        let _ = writeln!(o);
+        let _ = writeln!(
+            o,
+            "{:<20} {:>11} {:>10} {:>12} {:>11}  {:<9} unit",
+            "base parameter", "estimate", "± s.e.", "± s.e.(corr)", "prior", "status"
+        );
+        for j in 0..9 {
+            let name = if BASE_KEYS[j] == BASE_MEANING[j] {
+                BASE_KEYS[j].to_string()
+            } else {
+                format!("{} = {}", BASE_KEYS[j], BASE_MEANING[j])
+            };
+            let _ = writeln!(
+                o,
+                "{:<20} {:>11} {:>10} {:>12} {:>11}  {:<9} {}",
+                name,
+                sig(f.theta[j]),
+                opt(f.std_error[j]),
+                opt(f.std_error_hac[j]),
+                sig(prior[j]),
+                f.status[j].name(),
+                BASE_UNITS[j]
+            );
+        }
+        let _ = writeln!(
+            o,
+            "\nresidual σ = {} N m; condition number {} (columns scaled to unit norm: {})",
+            sig(f.sigma),
+            sig(f.condition),
+            sig(f.condition_scaled)
+        );
+        let _ = writeln!(
+            o,
+            "(± s.e. takes the residuals as independent; ± s.e.(corr) allows for their \
+             correlation, which the filter makes; neither allows for model errors)"
+        );
+        let mut warnings: Vec<String> = f.warnings.clone();
+        for v in self.validations {
+            if v.also_fitted {
+                warnings.push(format!(
+                    "{} is also fitted: its RMSE is no validation",
+                    v.data.file
+                ));
+            }
+        }
+        if !warnings.is_empty() {
+            let _ = writeln!(o, "\nwarnings:");
+            for w in &warnings {
+                let _ = writeln!(o, "  - {w}");
+            }
+        }
+        if !self.model_notes.is_empty() {
+            let _ = writeln!(o, "\nthe fitted parameters:");
+            for w in self.model_notes {
+                let _ = writeln!(o, "  - {w}");
+            }
+        }
+        let _ = writeln!(
+            o,
+            "\ntorque RMSE against the filtered measured torques, N m (shoulder, elbow, total):"
+        );
+        let _ = writeln!(
+            o,
+            "{:<36} {:>8}   {:<26} {:<26}",
+            "log", "samples", "fitted", "prior"
+        );
+        let row = |e: &TorqueRmse| {
+            format!(
+                "{:>8} {:>8} {:>8}",
+                sig(e.joint[0]),
+                sig(e.joint[1]),
+                sig(e.total)
+            )
+        };
+        for v in self.validations {
+            let _ = writeln!(
+                o,
+                "{:<36} {:>8}   {:<26} {:<26}",
+                v.data.file,
+                v.data.len(),
+                row(&v.fitted),
+                row(&v.prior)
+            );
+        }
+        for (d, (a, b)) in self.data.iter().zip(self.in_sample) {
+            let _ = writeln!(
+                o,
+                "{:<36} {:>8}   {:<26} {:<26}",
+                format!("{} (fitted)", d.file),
+                d.len(),
+                row(a),
+                row(b)
+            );
+        }
+        if !self.validations.is_empty() && self.validations.iter().all(|v| v.replay.is_none()) {
+            let _ = writeln!(
+                o,
+                "(the replay error of the fitted parameters is not available in this build)"
+            );
+        }
+        let _ = writeln!(o, "\nwrote {}", self.args.output.display());
+        o
+    }
+
+    fn json(&self) -> serde_json::Value {
+        let f = self.fit;
+        let prior = base_parameters(self.prior);
+        let parameters: Vec<serde_json::Value> = (0..9)
+            .map(|j| {
+                json!({
+                    "key": BASE_KEYS[j],
+                    "meaning": BASE_MEANING[j],
+                    "unit": BASE_UNITS[j],
+                    "estimate": f.theta[j],
+                    "std_error": f.std_error[j],
+                    "std_error_corr": f.std_error_hac[j],
+                    "prior": prior[j],
+                    "status": f.status[j].name(),
+                })
+            })
+            .collect();
+        let est: Vec<&str> = f.estimated.iter().map(|&j| BASE_KEYS[j]).collect();
+        let logs: Vec<serde_json::Value> = self
+            .data
+            .iter()
+            .zip(self.in_sample)
+            .map(|(d, (a, b))| {
+                json!({
+                    "file": d.file, "rows": d.rows, "rate_hz": d.rate, "gaps": d.gaps,
+                    "samples": d.len(), "trim_s": d.trim, "columns": d.columns,
+                    "rmse_fitted": rmse_json(a), "rmse_prior": rmse_json(b),
+                })
+            })
+            .collect();
+        let validation: Vec<serde_json::Value> = self
+            .validations
+            .iter()
+            .map(|v| {
+                json!({
+                    "file": v.data.file, "samples": v.data.len(), "also_fitted": v.also_fitted,
+                    "rmse_fitted": rmse_json(&v.fitted), "rmse_prior": rmse_json(&v.prior),
+                    "replay": v.replay.map(|r| json!({"rms_rad": r.rms})),
+                })
+            })
+            .collect();
+        json!({
+            "meta": {
+                "dpend": env!("CARGO_PKG_VERSION"),
+                "command": "identify",
+                "params": self.args.params.display().to_string(),
+                "output": self.args.output.display().to_string(),
+                "torque": self.pre.torque.name(),
+                "filter": {"kind": "butterworth", "order": self.pre.order,
+                           "cutoff_hz": self.pre.cutoff, "zero_phase": true},
+            },
+            "logs": logs,
+            "parameters": parameters,
+            "equations": f.equations,
+            "sigma": f.sigma,
+            "rss": f.rss,
+            "condition": f.condition,
+            "condition_scaled": f.condition_scaled,
+            "singular_values_scaled": f.singular_values,
+            "correlation": {"keys": est, "matrix": f.correlation},
+            "warnings": f.warnings,
+            "fitted_parameter_notes": self.model_notes,
+            "validation": validation,
+            "status_counts": {
+                "fitted": f.status.iter().filter(|s| **s == Status::Fitted).count(),
+                "fixed": f.status.iter().filter(|s| **s == Status::Fixed).count(),
+                "at_bound": f.status.iter().filter(|s| **s == Status::AtBound).count(),
+            },
+        })
+    }
+}

@@ -1,0 +1,238 @@
+//! `dpend identify` end to end: the fitted file reads back as a valid rig,
+//! the report holds the estimates and the validation, `--fix` holds, and bad
+//! input exits 2 with nothing written.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::PathBuf;
+
+fn dpend() -> Command {
+    Command::cargo_bin("dpend").expect("binary")
+}
+
+fn repo(path: &str) -> String {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../..")
+        .join(path)
+        .display()
+        .to_string()
+}
+
+fn traj(k: u32) -> String {
+    repo(&format!("data/dfki/trajectory_0{k}.csv"))
+}
+
+fn prior() -> String {
+    repo("data/dfki/model_parameters.yml")
+}
+
+#[test]
+fn identify_writes_a_parameter_file_and_reports_the_fit() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("fitted.yml");
+    let assert = dpend()
+        .args([
+            "identify",
+            "--log",
+            &traj(1),
+            "--params",
+            &prior(),
+            "--output",
+        ])
+        .arg(&out)
+        .args(["--validate", &traj(0)])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("wrote"));
+    let report = String::from_utf8(assert.get_output().stdout.clone()).expect("utf8");
+    for key in ["L1 = I1 + m2 l1²", "mr1 = m1 r1 + m2 l1", "Ir", "cf2"] {
+        assert!(report.contains(key), "{key}: {report}");
+    }
+    assert!(report.contains("condition number"), "{report}");
+    assert!(report.contains("trajectory_00.csv"), "{report}");
+    assert!(report.contains("trajectory_01.csv (fitted)"), "{report}");
+    // The file: a rig the other commands accept, its header saying where
+    // each value came from.
+    let text = std::fs::read_to_string(&out).expect("fitted file");
+    assert!(text.starts_with("# identified by dpend identify"), "{text}");
+    assert!(
+        text.contains(
+            "# fitted: I1 (from L1), I2, Ir, r1 (from mr1), r2 (from mr2), b1, b2, cf1, cf2"
+        ),
+        "{text}"
+    );
+    assert!(text.contains("m1, m2, l1, l2, gr, tl1, tl2, g"), "{text}");
+    let fitted = dpend_rig::read_params(&out).expect("reads back");
+    let given = dpend_rig::read_params(std::path::Path::new(&prior())).expect("prior");
+    assert_eq!(
+        (fitted.m1, fitted.m2, fitted.l1, fitted.l2, fitted.gr, fitted.g),
+        (given.m1, given.m2, given.l1, given.l2, given.gr, given.g)
+    );
+    fitted.pendulum().expect("a valid pendulum");
+    // Nothing but the file is left in the folder.
+    assert_eq!(std::fs::read_dir(dir.path()).expect("ls").count(), 1);
+}
+
+#[test]
+fn json_report_holds_the_estimates_and_the_target() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("fitted.yml");
+    let assert = dpend()
+        .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+        .arg(&out)
+        .args(["--validate", &traj(0), "--format", "json", "--quiet"])
+        .assert()
+        .success()
+        .stderr(predicate::str::is_empty());
+    let v: serde_json::Value =
+        serde_json::from_slice(&assert.get_output().stdout).expect("one JSON document");
+    let params = v["parameters"].as_array().expect("parameters");
+    assert_eq!(params.len(), 9);
+    for p in params {
+        assert_eq!(p["status"], "fitted");
+        assert!(p["std_error"].as_f64().expect("se") > 0.0);
+        assert!(p["std_error_corr"].as_f64().expect("hac") >= 0.0);
+    }
+    // The target in this direction: fitted on trajectory_01, no
+    // larger a torque RMSE on trajectory_00 than the rig's own file.
+    let val = &v["validation"][0];
+    let fitted = val["rmse_fitted"]["total"].as_f64().expect("rmse");
+    let given = val["rmse_prior"]["total"].as_f64().expect("rmse");
+    assert!(fitted <= given, "{fitted} > {given}");
+    assert_eq!(val["replay"], serde_json::Value::Null);
+    // The estimates are the file's values, through the prior's masses.
+    let rig = dpend_rig::read_params(&out).expect("reads back");
+    let mr2 = params[4]["estimate"].as_f64().expect("mr2");
+    assert!((rig.m2 * rig.r2 - mr2).abs() <= 1e-15 * mr2);
+}
+
+#[test]
+fn fix_holds_parameters_and_validation_on_a_fitted_log_is_flagged() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("fitted.yml");
+    let assert = dpend()
+        .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+        .arg(&out)
+        .args(["--fix", "b1=0.001,cf2=0.078", "--fix", "Ir=1e-4"])
+        .args(["--validate", &traj(1), "--format", "json"])
+        .assert()
+        .success();
+    let v: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).expect("json");
+    let p = &v["parameters"];
+    assert_eq!(
+        (p[5]["key"].as_str(), p[5]["estimate"].as_f64()),
+        (Some("b1"), Some(0.001))
+    );
+    assert_eq!(p[8]["estimate"].as_f64(), Some(0.078));
+    assert_eq!(p[2]["estimate"].as_f64(), Some(1e-4));
+    for j in [2, 5, 8] {
+        assert_eq!(p[j]["status"], "fixed");
+        assert_eq!(p[j]["std_error"], serde_json::Value::Null);
+    }
+    assert_eq!(v["validation"][0]["also_fitted"], true);
+    let rig = dpend_rig::read_params(&out).expect("reads back");
+    assert_eq!((rig.b1, rig.cf2, rig.ir), (0.001, 0.078, 1e-4));
+    let text = std::fs::read_to_string(&out).expect("file");
+    assert!(
+        text.contains("# held at given values: Ir, b1, cf2"),
+        "{text}"
+    );
+}
+
+/// Bad input: exit 2, a message naming what is wrong, and no file written
+/// (an existing one left as it was).
+#[test]
+fn bad_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("fitted.yml");
+    std::fs::write(&out, "old").expect("write");
+    let bad_log = dir.path().join("bad.csv");
+    std::fs::write(
+        &bad_log,
+        "time,pos1,pos2,vel1,vel2,tau1,tau2\n0,0,0,0,0,0,0\n0.002,nan,0,0,0,0,0\n",
+    )
+    .expect("write");
+    let plain = dir.path().join("plain.csv");
+    let mut s = String::from("time,pos1,pos2,vel1,vel2,tau1,tau2\n");
+    for k in 0..400 {
+        let t = 0.002 * k as f64;
+        s.push_str(&format!("{t},{},0,0,0,0.1,0\n", (3.0 * t).sin()));
+    }
+    std::fs::write(&plain, s).expect("write");
+    let bad_params = dir.path().join("bad.yml");
+    std::fs::write(&bad_params, "m1: 1\n").expect("write");
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (
+            vec!["--fix".into(), "b3=1".into()],
+            "`b3` is not a base parameter",
+        ),
+        (vec!["--fix".into(), "b1=1,b1=2".into()], "held twice"),
+        (
+            vec!["--fix".into(), "b1=1".into(), "--fix".into(), "b1=2".into()],
+            "held twice",
+        ),
+        (vec!["--fix".into(), "cf1=-1".into()], "must be >= 0"),
+        (vec!["--cutoff".into(), "300".into()], "below half"),
+        (vec!["--cutoff".into(), "0".into()], "--cutoff 0"),
+        (vec!["--order".into(), "9".into()], "--order 9"),
+        (
+            vec!["--validate".into(), "missing.csv".into()],
+            "missing.csv",
+        ),
+        (
+            vec!["--validate".into(), bad_log.display().to_string()],
+            "line 3",
+        ),
+    ];
+    for (extra, what) in cases {
+        dpend()
+            .args(["identify", "--log", &traj(0), "--params", &prior(), "-o"])
+            .arg(&out)
+            .args(&extra)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(what));
+        assert_eq!(
+            std::fs::read_to_string(&out).expect("old"),
+            "old",
+            "{extra:?}"
+        );
+    }
+    for (args, what) in [
+        (
+            vec![
+                "--log".to_string(),
+                plain.display().to_string(),
+                "--torque".into(),
+                "commanded".into(),
+            ],
+            "plain layout",
+        ),
+        (vec!["--log".into(), "nope.csv".into()], "nope.csv"),
+        (
+            vec![
+                "--log".into(),
+                traj(0),
+                "--params".into(),
+                bad_params.display().to_string(),
+            ],
+            "lacks the keys",
+        ),
+    ] {
+        let mut cmd = dpend();
+        cmd.arg("identify").args(&args).arg("-o").arg(&out);
+        if !args.contains(&"--params".to_string()) {
+            cmd.args(["--params", &prior()]);
+        }
+        cmd.assert().code(2).stderr(predicate::str::contains(what));
+        assert_eq!(std::fs::read_to_string(&out).expect("old"), "old");
+    }
+    // Only what the test put there is in the folder: no temporary file.
+    assert_eq!(std::fs::read_dir(dir.path()).expect("ls").count(), 4);
+    // --log and --params are required.
+    dpend()
+        .args(["identify", "--params", &prior(), "-o"])
+        .arg(&out)
+        .assert()
+        .code(2);
+}
