@@ -482,8 +482,8 @@ pub enum Status {
     Fitted,
     /// Held at a given value ([`parse_fix`]).
     Fixed,
-    /// Its unconstrained estimate was negative: held at 0, the least a
-    /// parameter file allows ([`NONNEGATIVE`]).
+    /// Held at 0, the least a parameter file allows ([`NONNEGATIVE`]): the
+    /// best estimate within the allowed ranges has it there.
     AtBound,
 }
 
@@ -916,8 +916,9 @@ pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
         let k = free.iter().position(|f| *f == j).unwrap_or(0);
         let raw = unconstrained_u.get(k).copied().unwrap_or(0.0) / scale[j];
         warnings.push(format!(
-            "{}'s unconstrained estimate is negative ({}): held at 0, the least a parameter file \
-             allows",
+            "{} is held at 0, the least a parameter file allows: the best estimate within the \
+             allowed ranges puts it there (with no range kept, it would be {}); a parameter the \
+             data push below its range is one they do not determine",
             BASE_KEYS[j],
             sig(raw)
         ));
@@ -1029,7 +1030,7 @@ pub fn provenance(logs: &[&str], prior: &str, pre: &Preprocess, fit: &Fit) -> St
     let bound = pick(Status::AtBound);
     if !bound.is_empty() {
         h.push_str(&format!(
-            "held at 0 (their estimates were negative): {}\n",
+            "held at 0 (the best estimate within the allowed ranges): {}\n",
             bound.join(", ")
         ));
     }

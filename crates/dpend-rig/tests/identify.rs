@@ -527,17 +527,25 @@ fn dfki(name: &str, known: &Known, pre: &Preprocess) -> dpend_rig::identify::Pre
 }
 
 /// The torque RMSE on `b` of a fit on `a`, and of the given parameters.
-fn cross(a: usize, b: usize) -> (f64, f64, dpend_rig::identify::Fit) {
+fn cross(
+    a: usize,
+    b: usize,
+) -> (
+    f64,
+    f64,
+    dpend_rig::identify::Fit,
+    dpend_rig::identify::Prepared,
+) {
     let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
     let known = Known::of(&prior);
     let pre = Preprocess::default();
     let name = |k: usize| format!("trajectory_0{k}");
     let (da, db) = (dfki(&name(a), &known, &pre), dfki(&name(b), &known, &pre));
-    let f = fit(&[da], &[]).unwrap();
+    let f = fit(std::slice::from_ref(&da), &[]).unwrap();
     let fitted = torque_rmse(&db, &f.theta).total;
     let given = torque_rmse(&db, &base_parameters(&prior)).total;
     eprintln!("fitted on {a}: torque RMSE on {b} {fitted:.4} N m, the given file's {given:.4}");
-    (fitted, given, f)
+    (fitted, given, f, da)
 }
 
 /// The target: fitted on one recording, the torque RMSE on the
@@ -546,7 +554,7 @@ fn cross(a: usize, b: usize) -> (f64, f64, dpend_rig::identify::Fit) {
 /// trajectory_00 against the file's 0.141.
 #[test]
 fn fitted_on_trajectory_01_predicts_trajectory_00_as_well_as_the_rigs_file() {
-    let (fitted, given, f) = cross(1, 0);
+    let (fitted, given, f, _) = cross(1, 0);
     assert!(fitted <= given, "{fitted} > {given}");
     assert!(f.warnings.is_empty(), "{:?}", f.warnings);
     assert!(f.status.iter().all(|s| *s == Status::Fitted));
@@ -563,7 +571,7 @@ fn fitted_on_trajectory_01_predicts_trajectory_00_as_well_as_the_rigs_file() {
 /// update it and the documented numbers.)
 #[test]
 fn trajectory_00_alone_does_not_determine_the_rig() {
-    let (fitted, given, f) = cross(0, 1);
+    let (fitted, given, f, d) = cross(0, 1);
     assert!(fitted > 2.0 * given, "{fitted} vs {given}");
     let at_bound: Vec<&str> = (0..9)
         .filter(|&j| f.status[j] == Status::AtBound)
@@ -571,6 +579,30 @@ fn trajectory_00_alone_does_not_determine_the_rig() {
         .collect();
     assert_eq!(at_bound, ["Ir", "b1", "cf1"]);
     assert_eq!(f.warnings.len(), 3, "{:?}", f.warnings);
+    // The bounded solution is optimal (Karush–Kuhn–Tucker, from the data
+    // directly): the gradient of the RSS vanishes for the estimated
+    // parameters and points into the allowed range for those at 0.
+    let mut grad = [0.0; 9];
+    let mut scale = [0.0; 9];
+    for (k, rows) in d.y.iter().enumerate() {
+        for (e, row) in rows.iter().enumerate() {
+            let r: f64 = row.iter().zip(&f.theta).map(|(a, b)| a * b).sum::<f64>() - d.tau[e][k];
+            for j in 0..9 {
+                grad[j] += row[j] * r;
+                scale[j] += row[j] * row[j];
+            }
+        }
+    }
+    let rss = f.rss;
+    for j in 0..9 {
+        // The gradient in units of the column norm and the residual norm.
+        let g = grad[j] / (scale[j].sqrt() * rss.sqrt());
+        match f.status[j] {
+            Status::Fitted => assert!(g.abs() < 1e-9, "{}: {g}", BASE_KEYS[j]),
+            Status::AtBound => assert!(g > 0.0, "{}: {g}", BASE_KEYS[j]),
+            Status::Fixed => unreachable!(),
+        }
+    }
     // The gravity moment of link 1 comes out a fifth of the file's, many
     // (correlation-allowing) standard errors away.
     let prior = base_parameters(&read_params(&repo("data/dfki/model_parameters.yml")).unwrap());
