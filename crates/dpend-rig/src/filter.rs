@@ -30,6 +30,9 @@ use nalgebra::Complex;
 /// The highest Butterworth order [`Butterworth::low_pass`] designs.
 pub const MAX_ORDER: usize = 8;
 
+/// The lowest cut-off, as a fraction of the sampling rate, a design takes.
+pub const MIN_RELATIVE_CUTOFF: f64 = 1e-6;
+
 /// The largest `|Σb / Σa − 1|` (the filter's gain at zero frequency, exactly
 /// 1 for a Butterworth low-pass) that a design may show before its
 /// transfer-function coefficients are taken to have lost the filter.
@@ -85,7 +88,8 @@ impl Butterworth {
     ///
     /// # Errors
     /// [`RigError::Filter`] for an order outside 1..=[`MAX_ORDER`], a rate
-    /// that is not a finite number > 0, a cut-off outside (0, rate/2), or a
+    /// that is not a finite number > 0, a cut-off outside (0, rate/2) or
+    /// below [`MIN_RELATIVE_CUTOFF`] of the rate, or a
     /// design whose coefficients lose the filter in floating point (its
     /// zero-frequency gain off by more than [`DC_GAIN_TOLERANCE`]: a high
     /// order at a cut-off far below the rate).
@@ -105,6 +109,12 @@ impl Butterworth {
             return Err(filter_error(format!(
                 "cut-off {cutoff} Hz must be > 0 and below half the sampling rate ({nyquist} Hz \
                  at {rate} Hz)"
+            )));
+        }
+        if cutoff < MIN_RELATIVE_CUTOFF * rate {
+            return Err(filter_error(format!(
+                "cut-off {cutoff} Hz is below a millionth of the sampling rate ({rate} Hz): check \
+                 the time stamps' unit (seconds), or raise the cut-off"
             )));
         }
         // scipy.signal.iirfilter: Wn normalised to Nyquist, then fs = 2.
@@ -196,16 +206,40 @@ impl Butterworth {
     /// `1e-3` of its peak, s: the transient at the ends of a record (and at
     /// any gap in its time stamps) that an identification leaves out.
     pub fn transient(&self) -> f64 {
-        // Long enough for any order at any cut-off: the slowest pole decays
-        // as |p|^k, and |p| < 1 for a stable design.
+        // Long enough for any order: the slowest pole of order 8 decays to
+        // 1e-3 within 6 / cutoff seconds; 20 are taken. Two streaming passes
+        // (the peak, then the last sample above 1e-3 of it): no storage.
         let len = ((20.0 * self.rate / self.cutoff).ceil() as usize).max(64);
-        let mut impulse = vec![0.0; len];
-        impulse[0] = 1.0;
-        let zeros = vec![0.0; self.a.len() - 1];
-        let h = lfilter(&self.b, &self.a, &impulse, &zeros);
-        let peak = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-        let last = h.iter().rposition(|v| v.abs() > 1e-3 * peak).unwrap_or(0);
+        let mut peak = 0.0f64;
+        self.impulse_response(len, |_, y| peak = peak.max(y.abs()));
+        let mut last = 0;
+        self.impulse_response(len, |k, y| {
+            if y.abs() > 1e-3 * peak {
+                last = k;
+            }
+        });
         (last + 1) as f64 / self.rate
+    }
+
+    /// The first `len` samples of the impulse response, each handed to `f`.
+    fn impulse_response(&self, len: usize, mut f: impl FnMut(usize, f64)) {
+        let m = self.a.len().min(self.b.len());
+        let mut z = vec![0.0; m.saturating_sub(1)];
+        for k in 0..len {
+            let x = if k == 0 { 1.0 } else { 0.0 };
+            let y = if m > 1 {
+                z[0] + self.b[0] * x
+            } else {
+                self.b[0] * x
+            };
+            for j in 0..m.saturating_sub(2) {
+                z[j] = z[j + 1] + x * self.b[j + 1] - y * self.a[j + 1];
+            }
+            if m > 1 {
+                z[m - 2] = x * self.b[m - 1] - y * self.a[m - 1];
+            }
+            f(k, y);
+        }
     }
 }
 

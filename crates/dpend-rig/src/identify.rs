@@ -598,6 +598,20 @@ fn combination(v: &[f64], cols: &[usize]) -> String {
 /// moves), or a regressor the data leave rank deficient (naming the
 /// combination; hold one of its parameters).
 pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
+    for d in data {
+        let k = d.len();
+        if d.y.len() != k || d.tau[0].len() != k || d.tau[1].len() != k {
+            return Err(fit_error(format!(
+                "{}: {} stamps, {} regressor rows and {} and {} torques: a prepared log needs \
+                 one of each per sample",
+                d.file,
+                k,
+                d.y.len(),
+                d.tau[0].len(),
+                d.tau[1].len()
+            )));
+        }
+    }
     let samples: usize = data.iter().map(Prepared::len).sum();
     let n = 2 * samples;
     let mut held: [Option<f64>; 9] = [None; 9];
@@ -607,7 +621,7 @@ pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
         }
     }
     let free: Vec<usize> = (0..9).filter(|&j| held[j].is_none()).collect();
-    if n <= free.len() {
+    if n <= free.len().max(9) {
         return Err(fit_error(format!(
             "{n} equations ({samples} samples) are too few to estimate {} parameters",
             free.len()
@@ -817,7 +831,7 @@ pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
         // Σ_m h_m h_mᵀ / (L+1) with h_m = Σ_{t=m}^{m+L} g_t (windows clipped
         // at the ends), a sum over moving windows: O(n p²).
         let mut sm = DMatrix::<f64>::zeros(p, p);
-        for d in data {
+        for d in data.iter().filter(|d| !d.is_empty()) {
             let n_d = d.len();
             // prefix[k][a] = Σ_{t<k} g_t[a].
             let mut prefix = vec![vec![0.0; p]; n_d + 1];
@@ -1057,14 +1071,15 @@ pub struct TorqueRmse {
 /// (through its filtered regressor) and its filtered torques.
 pub fn torque_rmse(data: &Prepared, theta: &[f64; 9]) -> TorqueRmse {
     let mut ss = [0.0; 2];
-    for (k, r) in data.y.iter().enumerate() {
+    let n = data.y.len().min(data.tau[0].len()).min(data.tau[1].len());
+    for (k, r) in data.y.iter().take(n).enumerate() {
         for e in 0..2 {
             let pred: f64 = r[e].iter().zip(theta).map(|(y, t)| y * t).sum();
             let d = pred - data.tau[e][k];
             ss[e] += d * d;
         }
     }
-    let n = data.len().max(1) as f64;
+    let n = n.max(1) as f64;
     let joint = [(ss[0] / n).sqrt(), (ss[1] / n).sqrt()];
     TorqueRmse {
         joint,

@@ -142,6 +142,25 @@ fn designs_outside_their_range_are_refused() {
     );
 }
 
+/// The transient of order 1 in closed form: `h_k = b0 (1 + p) p^(k−1)`
+/// for `k >= 1` (pole `p = −a1`), its peak at `k = 1`, so the last sample
+/// above 1e-3 of the peak is `k = 1 + ⌊ln 1e-3 / ln p⌋` (for `0 < p < 1`,
+/// cut-offs below a quarter of the rate).
+#[test]
+fn the_transient_is_where_the_impulse_response_ends() {
+    for (fc, fs) in [(5.0, 500.0), (1.0, 1000.0), (20.0, 100.0)] {
+        let f = Butterworth::low_pass(1, fc, fs).unwrap();
+        let p = -f.a[1];
+        let last = 1.0 + (1e-3f64.ln() / p.ln()).floor();
+        assert_eq!(f.transient(), (last + 1.0) / fs, "{fc} {fs}");
+    }
+    // Longer for higher orders and lower cut-offs; refused below a millionth.
+    let t = |o: usize, fc: f64| Butterworth::low_pass(o, fc, 500.0).unwrap().transient();
+    assert!(t(4, 5.0) > t(2, 5.0) && t(4, 5.0) > t(4, 10.0));
+    assert!((0.5..0.7).contains(&t(4, 5.0)), "{}", t(4, 5.0));
+    assert!(Butterworth::low_pass(1, 1e-4, 500.0).is_err());
+}
+
 /// Second order on non-uniform grids: the error falls 4x when the grid
 /// (jittered the same way) is refined 2x, at the interior and at the ends.
 #[test]
