@@ -593,8 +593,9 @@ fn combination(v: &[f64], cols: &[usize]) -> String {
 /// [`Status::AtBound`].
 ///
 /// # Errors
-/// [`RigError::Fit`]: no equations, no more equations than parameters to
-/// estimate, a parameter whose regressor column is zero (a joint that never
+/// [`RigError::Fit`]: a held parameter out of range or held twice, no more
+/// than 9 equations or than parameters to estimate, a value that is not
+/// finite, a parameter whose regressor column is zero (a joint that never
 /// moves), or a regressor the data leave rank deficient (naming the
 /// combination; hold one of its parameters).
 pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
@@ -616,9 +617,19 @@ pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
     let n = 2 * samples;
     let mut held: [Option<f64>; 9] = [None; 9];
     for &(i, v) in fix {
-        if i < 9 {
-            held[i] = Some(v);
+        let Some(key) = BASE_KEYS.get(i) else {
+            return Err(fit_error(format!(
+                "parameter index {i} to hold is not one of 0 to 8 ({})",
+                BASE_KEYS.join(", ")
+            )));
+        };
+        if !v.is_finite() || (NONNEGATIVE[i] && v < 0.0) || held[i].is_some() {
+            return Err(fit_error(format!(
+                "{key} cannot be held at {v}: once, at a finite value{}",
+                if NONNEGATIVE[i] { " >= 0" } else { "" }
+            )));
         }
+        held[i] = Some(v);
     }
     let free: Vec<usize> = (0..9).filter(|&j| held[j].is_none()).collect();
     if n <= free.len().max(9) {
