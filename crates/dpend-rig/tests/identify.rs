@@ -714,6 +714,15 @@ fn held_parameters_and_unmoving_joints() {
             BASE_KEYS[j]
         );
     }
+    for bad in [
+        vec![(12, 1.0)],
+        vec![(5, -1.0)],
+        vec![(0, f64::NAN)],
+        vec![(1, 1.0), (1, 2.0)],
+    ] {
+        let e = fit(std::slice::from_ref(&d), &bad).unwrap_err().to_string();
+        assert!(e.contains("held") || e.contains("hold"), "{bad:?}: {e}");
+    }
     // A shoulder held still: b1 and cf1 have zero columns.
     let rows: Vec<[f64; 7]> = (0..2000)
         .map(|k| {
