@@ -987,8 +987,8 @@ pub fn sig(v: f64) -> String {
 ///
 /// # Errors
 /// [`RigError::Fit`] when the result is not a valid rig
-/// ([`RigParams::check`]: a mass matrix that is not positive definite at
-/// some angle, say), naming what is wrong.
+/// ([`RigParams::check`](dpend_models::RigParams::check): a mass matrix
+/// that is not positive definite at some angle, say), naming what is wrong.
 pub fn fitted_params(theta: &[f64; 9], prior: &RigParams) -> Result<RigParams, RigError> {
     let [l1_, i2, ir, mr1, mr2, b1, b2, cf1, cf2] = *theta;
     let (m1, m2, l1) = (prior.m1, prior.m2, prior.l1);
