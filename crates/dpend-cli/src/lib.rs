@@ -21,6 +21,7 @@ pub mod classify;
 pub mod cli;
 pub mod control;
 pub mod error;
+pub mod identify;
 pub mod linearize;
 pub mod lyapunov;
 pub mod map;
@@ -121,6 +122,7 @@ pub fn main() -> ExitCode {
         cli::Command::Replay(args) => replay::replay(args),
         cli::Command::Control(cmd) => control::control(cmd),
         cli::Command::Serve(args) => serve::serve(args),
+        cli::Command::Identify(args) => identify::identify(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,8 +4,8 @@
 //! of the indented code blocks that start with a command (`dpend`, `cargo`,
 //! `scripts/…`, `python3`, or environment assignments before one), with `\`
 //! continuations joined. Each runs under `bash -c` in a scratch folder that
-//! holds the repository's `examples/` and `scripts/` (and a copy of
-//! `data/`, the rig recordings of docs/rig.md), with the `dpend` this
+//! holds the repository's `examples/`, `scripts/` and `data/` (the rig
+//! recordings of docs/rig.md and docs/identification.md), with the `dpend` this
 //! test was built with first on PATH, and must exit 0 (or the code a
 //! trailing `# exit N` comment names).
 //!

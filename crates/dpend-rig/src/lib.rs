@@ -7,9 +7,14 @@
 //! rig's model with a log's torques from its first measured state and
 //! measures how far the simulated angles stray from the measured ones
 //! ([`mod@replay`]: the model's forces, the holds, the integrators, the
-//! error windows).
+//! error windows). [`identify`] fits the parameters a recording can determine (least squares on the dynamics
+//! written linear in its base parameters), from angles and torques
+//! low-passed without phase lag and differentiated on the log's own time
+//! stamps ([`filter`]).
 
 pub mod error;
+pub mod filter;
+pub mod identify;
 pub mod log;
 pub mod params;
 pub mod replay;
