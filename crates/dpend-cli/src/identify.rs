@@ -81,6 +81,7 @@ struct Validation {
     fitted: TorqueRmse,
     prior: TorqueRmse,
     replay: Option<ReplayValidation>,
+    replay_prior: Option<ReplayValidation>,
     also_fitted: bool,
 }
 
@@ -162,6 +163,7 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
             fitted: torque_rmse(&d, &result.theta),
             prior: torque_rmse(&d, &theta_prior),
             replay: replay_validation(&log, &fitted, pre.torque),
+            replay_prior: replay_validation(&log, &prior, pre.torque),
             also_fitted: args.logs.iter().any(|l| same_file(l, path)),
             data: d,
         })
@@ -357,11 +359,26 @@ impl Report<'_> {
                 row(b)
             );
         }
-        if !self.validations.is_empty() && self.validations.iter().all(|v| v.replay.is_none()) {
+        if !self.validations.is_empty() {
             let _ = writeln!(
                 o,
-                "(the replay error of the fitted parameters is not available in this build)"
+                "\nreplay error (whole record, RMS q1, q2, rad; measured torque replayed from the \
+                 first row, zero-order hold, RK4 on the log grid):"
             );
+            let _ = writeln!(o, "{:<36} {:<22} {:<22}", "log", "fitted", "prior");
+            let cell = |r: &Option<ReplayValidation>| match r {
+                Some(r) => format!("{:>9} {:>9}", sig(r.rms[0]), sig(r.rms[1])),
+                None => "(replay failed)".to_string(),
+            };
+            for v in self.validations {
+                let _ = writeln!(
+                    o,
+                    "{:<36} {:<22} {:<22}",
+                    v.data.file,
+                    cell(&v.replay),
+                    cell(&v.replay_prior)
+                );
+            }
         }
         let _ = writeln!(o, "\nwrote {}", self.args.output.display());
         o
@@ -405,6 +422,7 @@ impl Report<'_> {
                     "file": v.data.file, "samples": v.data.len(), "also_fitted": v.also_fitted,
                     "rmse_fitted": rmse_json(&v.fitted), "rmse_prior": rmse_json(&v.prior),
                     "replay": v.replay.map(|r| json!({"rms_rad": r.rms})),
+                    "replay_prior": v.replay_prior.map(|r| json!({"rms_rad": r.rms})),
                 })
             })
             .collect();

@@ -35,7 +35,7 @@
 //!    lengths, which no recording determines, from a prior file), for
 //!    [`write_params`](crate::write_params) with [`provenance`] as its header;
 //! 4. [`torque_rmse`] on logs not used in the fit, for the fit and the
-//!    prior ([`replay_validation`] is the hook for the replay error).
+//!    prior, and [`replay_validation`]: the replay error of both.
 //!
 //! ```
 //! use dpend_rig::identify::{base_parameters, fitted_params};
@@ -1106,16 +1106,22 @@ pub struct ReplayValidation {
     pub rms: [f64; 2],
 }
 
-/// HOOK for the replay-error validation: the replay of `log`'s torques with
-/// `params` from its first measured state, by the replay library
-/// (`dpend replay`, developed beside this module). Until that library is
-/// merged this returns `None` and reports say the replay validation is not
-/// available; wiring it is this function's body, nothing else (this module
-/// has, and will have, no integrator of its own).
+/// The replay-error validation: `log`'s torques (`torque`) replayed through
+/// the rig `params` from its first measured state, as `dpend replay` does
+/// by default (zero-order hold, RK4 on the log's grid), and the whole
+/// record's RMS angle error per joint. `None` when the replay cannot be run
+/// (the log lacks that torque, or the model blows up on it).
 pub fn replay_validation(
-    _log: &Log,
-    _params: &RigParams,
-    _torque: TorqueSource,
+    log: &Log,
+    params: &RigParams,
+    torque: TorqueSource,
 ) -> Option<ReplayValidation> {
-    None
+    let opts = crate::replay::ReplayOptions {
+        torque,
+        hold: crate::replay::Hold::Zoh,
+        method: crate::replay::Method::Rk4,
+    };
+    crate::replay::replay(params, log, &opts)
+        .ok()
+        .map(|r| ReplayValidation { rms: r.whole.rms })
 }

@@ -17,7 +17,7 @@ use dpend_rig::identify::{
     base_parameters, fit, fitted_params, parse_fix, prepare, regressor, torque_rmse, Known,
     Preprocess, Status, BASE_KEYS,
 };
-use dpend_rig::{read_params, Log, RigError};
+use dpend_rig::{read_params, Log, RigError, TorqueSource};
 use std::collections::HashMap;
 use std::path::PathBuf;
 
@@ -742,4 +742,33 @@ fn held_parameters_and_unmoving_joints() {
     let f = fit(&[d], &parse_fix("L1=0.05,mr1=0.2,b1=0,cf1=0").unwrap()).unwrap();
     let held = f.status.iter().filter(|s| **s == Status::Fixed).count();
     assert_eq!((held, f.theta[0], f.theta[3]), (4, 0.05, 0.2));
+}
+
+/// The replay validation: the rig's file replays trajectory_00 as the rig's
+/// own simulator does (0.084647, 0.114024 rad, the NumPy reference of
+/// `tests/data/rig_simulator.py`), and the parameters fitted on
+/// trajectory_01 do worse (0.0966, 0.1412 rad): the replay target is
+/// not met (docs/identification.md). If a better fit meets it, this test
+/// fails: update it and the documented numbers.
+#[test]
+fn replay_validation_of_the_fit_and_the_file_on_trajectory_00() {
+    use dpend_rig::identify::{fitted_params, replay_validation};
+    let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
+    let log00 = Log::read(&repo("data/dfki/trajectory_00.csv")).unwrap();
+    let given = replay_validation(&log00, &prior, TorqueSource::Measured).unwrap();
+    assert!(
+        (given.rms[0] - 0.084647).abs() < 2e-6 && (given.rms[1] - 0.114024).abs() < 2e-6,
+        "{given:?}"
+    );
+    let (_, _, f, _) = cross(1, 0);
+    let fitted = fitted_params(&f.theta, &prior).unwrap();
+    let r = replay_validation(&log00, &fitted, TorqueSource::Measured).unwrap();
+    assert!(
+        r.rms[0] > given.rms[0] && r.rms[1] > given.rms[1],
+        "{r:?} vs {given:?}"
+    );
+    assert!(
+        (r.rms[0] - 0.0966).abs() < 1e-3 && (r.rms[1] - 0.1412).abs() < 1e-3,
+        "{r:?}"
+    );
 }
