@@ -117,11 +117,13 @@ impl HybridPendulum {
     /// `friction` and `drives`.
     ///
     /// # Errors
-    /// [`DriveError`] for a drive built with bad values.
+    /// [`DriveError`] for a drive built with bad values or a torque limit
+    /// that is not > 0.
     pub fn new<F>(p: &Pendulum<F>, friction: Friction, drives: Drives) -> Result<Self, DriveError> {
         for d in &drives.torque {
             d.validate()?;
         }
+        drives.check_limits()?;
         let [a, b] = *p.links();
         let pendulum = p.bare();
         let [j1, j2, k, _, _] = p.coefficients();

@@ -262,7 +262,8 @@ enum SegmentEnd {
 /// Each mode is integrated by its own stepper with terminal events for the
 /// mode's switching functions ([`HybridPendulum::switching_function`]),
 /// located by Brent's method on the dense output to a few ulp of `t`; torque
-/// drive breakpoints (steps, table corners) end segments too. A switching
+/// drive breakpoints (steps, table corners, where a torque reaches or leaves
+/// its limit: [`dpend_models::Drives::next_breakpoint`]) end segments too. A switching
 /// function that is zero where its segment starts (a joint set slipping
 /// from rest, a joint held exactly at its limit) belongs to the switch just
 /// made: its next crossing, which a fast pivot drive can bring within the
@@ -329,12 +330,6 @@ pub fn run(
             _ => None,
         },
     };
-    let breakpoints: Vec<f64> = model
-        .drives()
-        .breakpoints()
-        .into_iter()
-        .filter(|&b| b > t0 && b < t_end)
-        .collect();
     let mut t = t0;
     let mut x = x0;
     let mut mode = decide(model, t, &x, [None, None]);
@@ -363,10 +358,10 @@ pub fn run(
     let mut same_instant = (t, 0u32);
     let mut total_switches = 0u64;
     while t < t_end && !interrupted {
-        let seg_end = breakpoints
-            .iter()
-            .copied()
-            .find(|&b| b > t)
+        let seg_end = model
+            .drives()
+            .next_breakpoint(t)
+            .filter(|&b| b < t_end)
             .unwrap_or(t_end);
         let mut o: Dopri5Options<STATE_LEN> = match opts.method {
             Method::Dopri5 => Dopri5Options::with_tol(opts.rtol, opts.atol)?,

@@ -100,6 +100,7 @@ fn the_docs_example_with_a_50_hz_pivot_runs_to_the_end_and_balances() {
                 TorqueDrive::None,
             ],
             pivot,
+            ..Drives::default()
         };
         let m = HybridPendulum::new(&unit_rods(), f, d).unwrap();
         let x0 = HybridPendulum::state([1.0, 1.0], [0.0, 0.0]);

@@ -87,9 +87,29 @@ fn the_ledger_balances_for_every_friction_and_drive_kind() {
             "table torque",
             stiction,
             Drives {
-                torque: [table, TorqueDrive::None],
+                torque: [table.clone(), TorqueDrive::None],
                 ..Drives::default()
             },
+        ),
+        (
+            "clipped sines",
+            stiction,
+            Drives {
+                torque: [sine.clone(), sine.clone()],
+                ..Drives::default()
+            }
+            .with_limits([0.9, 1.1])
+            .unwrap(),
+        ),
+        (
+            "clipped table, atan",
+            stiction.atan(100.0).unwrap(),
+            Drives {
+                torque: [table.clone(), TorqueDrive::None],
+                ..Drives::default()
+            }
+            .with_limits([1.0, f64::INFINITY])
+            .unwrap(),
         ),
         (
             "vertical pivot",
@@ -187,6 +207,7 @@ fn pivot_force_plus_gravity_is_mass_times_centre_of_mass_acceleration() {
             TorqueDrive::constant(-0.3).unwrap(),
         ],
         pivot: PivotMotion::horizontal(0.03, 1.5).unwrap(),
+        ..Drives::default()
     };
     let f = Friction::exact(jf(0.05, 0.0, 0.0), jf(0.02, 0.0, 0.0));
     let m = HybridPendulum::new(&p, f, d).unwrap();

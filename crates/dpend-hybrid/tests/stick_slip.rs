@@ -262,3 +262,50 @@ fn one_joint_locking_can_break_the_other_loose_at_the_same_instant() {
         assert!(hold[0].abs() <= 2.2 && hold[1].abs() <= 0.08);
     }
 }
+
+/// Torque limits: a motor that saturates below the breakaway torque cannot
+/// break a stuck joint loose, and a free rigid body's spin is the integral
+/// of the clipped torque.
+#[test]
+fn torque_limits_clip_the_drives() {
+    // No gravity, at rest, both joints stuck: the shoulder's holding torque
+    // is the drive's, 3 sin(π t); the breakaway torque 1.5 is reached at
+    // t = 1/6 unclipped, never when the motor saturates at 1.2.
+    let f = Friction::exact(jf(0.0, 1.0, 1.5), jf(0.0, LOCKED, LOCKED));
+    let sine = TorqueDrive::sine(3.0, 0.5, 0.0).unwrap();
+    let d = Drives {
+        torque: [sine.clone(), TorqueDrive::None],
+        ..Drives::default()
+    };
+    let x0 = HybridPendulum::state([0.0, 0.0], [0.0, 0.0]);
+    let free = HybridPendulum::new(&unit(0.0), f, d.clone()).unwrap();
+    let (_, w, _) = solve(&free, 0.0, x0, 5.0, &Output::End, &tight()).unwrap();
+    assert!((w[0].t - 1.0 / 6.0).abs() < 1e-12, "{w:?}");
+    let capped =
+        HybridPendulum::new(&unit(0.0), f, d.clone().with_limits([1.2, 1.0]).unwrap()).unwrap();
+    let (s, w, rep) = solve(&capped, 0.0, x0, 5.0, &Output::End, &tight()).unwrap();
+    assert!(w.is_empty(), "{w:?}");
+    assert_eq!(s.last().unwrap().x[..4], [0.0; 4]);
+    assert!(rep.mode[0].is_stuck());
+
+    // No friction in the shoulder, the elbow locked: one rigid body about
+    // the pivot, J = m1 l1² + m2 (l1 + l2)² = 5 kg m², spun up by the
+    // clipped torque: ω(T) = ∫ clip(3 sin(π t), ±1.2) dt / J.
+    let f = Friction::exact(JointFriction::NONE, jf(0.0, LOCKED, LOCKED));
+    let m = HybridPendulum::new(&unit(0.0), f, d.with_limits([1.2, 1.0]).unwrap()).unwrap();
+    let t_end = 2.7;
+    let (s, _, rep) = solve(&m, 0.0, x0, t_end, &Output::End, &tight()).unwrap();
+    let n = 2_000_000;
+    let h = t_end / n as f64;
+    let integral: f64 = (0..n)
+        .map(|k| (3.0 * (std::f64::consts::PI * (k as f64 + 0.5) * h).sin()).clamp(-1.2, 1.2) * h)
+        .sum();
+    let omega = s.last().unwrap().x[2];
+    assert!(
+        (omega - integral / 5.0).abs() < 1e-9,
+        "{omega} vs {}",
+        integral / 5.0
+    );
+    // The clip instants end segments: sin(π t) = ±0.4 four times in [0, 2.7].
+    assert!(rep.segments >= 5, "{} segments", rep.segments);
+}

@@ -400,22 +400,97 @@ impl PivotMotion {
 }
 
 /// All drives of a run.
-#[derive(Debug, Clone, Default, PartialEq)]
+///
+/// *Torque limits.* Each joint's drive torque is clipped to `±limits[j]`
+/// (N m), as a motor saturates: `limits` are the rig's `tl1`, `tl2`
+/// (`RigParams::torque_limits`), infinite (no limit) by default. A clipped
+/// torque is continuous with a kink where it reaches its limit; those
+/// instants are breakpoints ([`Drives::next_breakpoint`]) so that an
+/// integrator stops there rather than steps across.
+#[derive(Debug, Clone, PartialEq)]
 pub struct Drives {
     /// Torque at the shoulder then the elbow.
     pub torque: [TorqueDrive; 2],
     /// The support's motion.
     pub pivot: PivotMotion,
+    /// The largest |torque| of the shoulder then the elbow drive, N m
+    /// (> 0; infinite for none, the default).
+    pub limits: [f64; 2],
+}
+
+impl Default for Drives {
+    fn default() -> Self {
+        Self {
+            torque: [TorqueDrive::None, TorqueDrive::None],
+            pivot: PivotMotion::Fixed,
+            limits: [f64::INFINITY; 2],
+        }
+    }
+}
+
+/// `v` clipped to `±limit` (`v` itself for an infinite or NaN limit; no
+/// panic for any input).
+#[inline(always)]
+fn clip(v: f64, limit: f64) -> f64 {
+    if v > limit {
+        limit
+    } else if v < -limit {
+        -limit
+    } else {
+        v
+    }
 }
 
 impl Drives {
-    /// Drive torques `[τ1, τ2]` at `t`.
-    #[inline]
-    pub fn torques(&self, t: f64) -> [f64; 2] {
-        [self.torque[0].torque(t), self.torque[1].torque(t)]
+    /// The same drives with the torque limits `[shoulder, elbow]`, N m.
+    ///
+    /// # Errors
+    /// [`DriveError::InvalidParameter`] naming `torque_limit.shoulder` or
+    /// `torque_limit.elbow` unless it is > 0 (infinite for none).
+    pub fn with_limits(self, limits: [f64; 2]) -> Result<Self, DriveError> {
+        let d = Self { limits, ..self };
+        d.check_limits()?;
+        Ok(d)
     }
 
-    /// Every breakpoint of both torque drives, sorted, deduplicated.
+    /// Check the torque limits (see [`Drives::with_limits`]).
+    ///
+    /// # Errors
+    /// As [`Drives::with_limits`].
+    pub fn check_limits(&self) -> Result<(), DriveError> {
+        for (field, l) in [
+            ("torque_limit.shoulder", self.limits[0]),
+            ("torque_limit.elbow", self.limits[1]),
+        ] {
+            if l.is_nan() || l <= 0.0 {
+                return Err(DriveError::InvalidParameter {
+                    field,
+                    value: l,
+                    allowed: "must be a number > 0 (inf for no limit)",
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// True when a joint's torque is limited (a finite limit).
+    pub fn limited(&self) -> bool {
+        self.limits.iter().any(|l| l.is_finite())
+    }
+
+    /// Drive torques `[τ1, τ2]` at `t`, each clipped to its limit.
+    #[inline]
+    pub fn torques(&self, t: f64) -> [f64; 2] {
+        [
+            clip(self.torque[0].torque(t), self.limits[0]),
+            clip(self.torque[1].torque(t), self.limits[1]),
+        ]
+    }
+
+    /// Every breakpoint of both torque drives, sorted, deduplicated: the
+    /// drives' own (steps, table corners), without the instants where a
+    /// torque reaches its limit (a clipped sine has infinitely many; see
+    /// [`Drives::next_breakpoint`]).
     pub fn breakpoints(&self) -> Vec<f64> {
         let mut b: Vec<f64> = self.torque.iter().flat_map(|d| d.breakpoints()).collect();
         b.sort_by(f64::total_cmp);
@@ -423,9 +498,99 @@ impl Drives {
         b
     }
 
+    /// The first breakpoint after `t`: where a drive torque or its slope
+    /// jumps (a step, a table corner) or where a torque reaches or leaves
+    /// its limit; `None` if there is none.
+    ///
+    /// ```
+    /// use dpend_models::{Drives, TorqueDrive};
+    /// // 2 sin(2π t) clipped to ±1: kinks where sin(2π t) = ±1/2.
+    /// let d = Drives { torque: [TorqueDrive::sine(2.0, 1.0, 0.0)?, TorqueDrive::None], ..Drives::default() }
+    ///     .with_limits([1.0, f64::INFINITY])?;
+    /// let t = d.next_breakpoint(0.0).unwrap();
+    /// assert!((t - 1.0 / 12.0).abs() < 1e-15);
+    /// assert_eq!(d.torques(0.25), [1.0, 0.0]);
+    /// # Ok::<(), dpend_models::DriveError>(())
+    /// ```
+    pub fn next_breakpoint(&self, t: f64) -> Option<f64> {
+        let a = self.torque[0].next_kink(t, self.limits[0]);
+        let b = self.torque[1].next_kink(t, self.limits[1]);
+        match (a, b) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
+    }
+
     /// True when anything is driven.
     pub fn any(&self) -> bool {
         self.torque.iter().any(TorqueDrive::is_active) || self.pivot.is_moving()
+    }
+}
+
+impl TorqueDrive {
+    /// The first instant after `t` where the torque clipped to `±limit` has
+    /// a jump or a kink.
+    fn next_kink(&self, t: f64, limit: f64) -> Option<f64> {
+        // Instants closer to `t` than this are `t`'s own (a crossing found
+        // again from a time rounded onto it).
+        let after = |x: f64| x - t > 4.0 * f64::EPSILON * t.abs().max(1.0);
+        match self {
+            TorqueDrive::None | TorqueDrive::Constant(_) => None,
+            TorqueDrive::Step { time, .. } => after(*time).then_some(*time),
+            TorqueDrive::Sine {
+                amplitude,
+                frequency,
+                phase,
+            } => {
+                let a = amplitude.abs();
+                if !(limit.is_finite() && a > limit && *frequency > 0.0) {
+                    return None;
+                }
+                let w = TAU * frequency;
+                let alpha = (limit / a).asin();
+                let u = w * t + phase;
+                let pi = std::f64::consts::PI;
+                let mut best = f64::INFINITY;
+                for b in [alpha, pi - alpha, pi + alpha, TAU - alpha] {
+                    let k = ((u - b) / TAU).ceil();
+                    let mut tc = (b + TAU * k - phase) / w;
+                    // Rounding may put the crossing at or before `t`: the
+                    // next one is a period on (a bounded search: NaN ends it).
+                    for _ in 0..3 {
+                        if after(tc) {
+                            break;
+                        }
+                        tc += TAU / w;
+                    }
+                    if after(tc) {
+                        best = best.min(tc);
+                    }
+                }
+                best.is_finite().then_some(best)
+            }
+            TorqueDrive::Table(tab) => {
+                let (ts, vs) = (&tab.t, &tab.v);
+                let k = ts.partition_point(|&x| x <= t);
+                let corner = ts[k..].iter().copied().find(|&x| after(x));
+                // A crossing of ±limit inside the piece [t_{k-1}, t_k] that holds t.
+                let mut cross = None;
+                if limit.is_finite() && k > 0 && k < ts.len() {
+                    let (t0, t1, v0, v1) = (ts[k - 1], ts[k], vs[k - 1], vs[k]);
+                    for level in [limit, -limit] {
+                        if (v0 - level) * (v1 - level) < 0.0 {
+                            let tc = t0 + (level - v0) * (t1 - t0) / (v1 - v0);
+                            if after(tc) && tc < t1 {
+                                cross = Some(cross.map_or(tc, |c: f64| c.min(tc)));
+                            }
+                        }
+                    }
+                }
+                match (corner, cross) {
+                    (Some(a), Some(b)) => Some(a.min(b)),
+                    (a, b) => a.or(b),
+                }
+            }
+        }
     }
 }
 
@@ -469,5 +634,72 @@ mod tests {
         let p = PivotMotion::vertical(0.1, 1.0).unwrap();
         let a = p.acceleration(0.25);
         assert!((a[1] + 0.1 * TAU * TAU).abs() < 1e-12 && a[0] == 0.0);
+    }
+
+    /// The clipped torques and the instants where they reach or leave their
+    /// limits, against the closed forms.
+    #[test]
+    fn torque_limits_clip_and_break() {
+        let sine = TorqueDrive::sine(2.0, 0.5, 0.3).unwrap();
+        let table = TorqueDrive::Table(Table::new(&[(0.0, 0.0), (1.0, 4.0), (3.0, -4.0)]).unwrap());
+        let d = Drives {
+            torque: [sine.clone(), table],
+            ..Drives::default()
+        }
+        .with_limits([1.5, 1.0])
+        .unwrap();
+        // Every kink of the clipped sine in [0, 10): ωt + φ = asin(±3/4) + kπ.
+        let w = TAU * 0.5;
+        let alpha = (0.75f64).asin();
+        let mut want: Vec<f64> = Vec::new();
+        for k in -2..12 {
+            let kp = k as f64 * std::f64::consts::PI;
+            for b in [alpha + kp, -alpha + kp] {
+                let t = (b - 0.3) / w;
+                if t > 0.0 && t < 10.0 {
+                    want.push(t);
+                }
+            }
+        }
+        // The table: its corners 1 and 3, and where 4t = 1, 4 - 4(t-1) = ±1.
+        want.extend([1.0, 3.0, 0.25, 1.75, 2.25]);
+        want.sort_by(f64::total_cmp);
+        let mut got = Vec::new();
+        let mut t = 0.0;
+        while let Some(b) = d.next_breakpoint(t) {
+            if b >= 10.0 {
+                break;
+            }
+            got.push(b);
+            t = b;
+        }
+        assert_eq!(got.len(), want.len(), "{got:?} vs {want:?}");
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() < 1e-14, "{g} vs {w}");
+        }
+        for t in [0.1, 0.7, 1.3, 2.0, 2.6, 5.0] {
+            let [a, b] = d.torques(t);
+            let raw = [sine.torque(t), d.torque[1].torque(t)];
+            assert_eq!(a, raw[0].clamp(-1.5, 1.5));
+            assert_eq!(b, raw[1].clamp(-1.0, 1.0));
+        }
+        // No limits: the drives as they are, and only their own breakpoints.
+        let free = Drives {
+            limits: [f64::INFINITY; 2],
+            ..d.clone()
+        };
+        assert_eq!(free.torques(0.7)[0], sine.torque(0.7));
+        assert_eq!(free.next_breakpoint(0.0), Some(1.0));
+        assert_eq!(free.next_breakpoint(3.0), None);
+        for bad in [0.0, -1.0, f64::NAN] {
+            let e = d.clone().with_limits([1.0, bad]).unwrap_err().to_string();
+            assert!(e.contains("torque_limit.elbow"), "{e}");
+        }
+        // A NaN limit set directly clips nothing and does not panic.
+        let odd = Drives {
+            limits: [f64::NAN; 2],
+            ..d
+        };
+        assert_eq!(odd.torques(0.7)[0], sine.torque(0.7));
     }
 }
