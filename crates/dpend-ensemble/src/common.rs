@@ -97,19 +97,25 @@ pub struct Member {
 
 /// Lane `l` of `c` set to the coefficients `v` (as [`coefficients`] gives).
 #[inline(always)]
-pub(crate) fn set_coefficients(c: &mut Coeffs, l: usize, v: &[f64; 6]) {
-    let [j1, j2, k, g1, g2, det0] = *v;
-    (c.j1[l], c.j2[l], c.k[l], c.g1[l], c.g2[l], c.det0[l]) = (j1, j2, k, g1, g2, det0);
+pub(crate) fn set_coefficients<const C: bool>(c: &mut Coeffs<C>, l: usize, v: &[f64; 7]) {
+    let [j1, j2, k, g1, g2, det0, c0] = *v;
+    (
+        c.j1[l], c.j2[l], c.k[l], c.g1[l], c.g2[l], c.det0[l], c.c0[l],
+    ) = (j1, j2, k, g1, g2, det0, c0);
 }
 
-/// The coefficients of one pendulum, bit for bit those its right-hand side uses.
-pub(crate) fn coefficients(p: &Pendulum) -> [f64; 6] {
+/// The coefficients of one pendulum, bit for bit those its right-hand side
+/// uses: `(J1, J2, K, G1, G2, J1 J2 − K², C)`.
+pub(crate) fn coefficients(p: &Pendulum) -> [f64; 7] {
     let [j1, j2, k, g1, g2] = p.coefficients();
-    let [a, b] = *p.links();
-    // Pendulum::rigid's J1 J2 − K², operation for operation.
-    let inner = a.i + a.m * a.c * a.c;
-    let det0 = inner * (b.i + b.m * b.c * b.c) + b.m * a.l * a.l * b.i;
-    [j1, j2, k, g1, g2, det0]
+    [j1, j2, k, g1, g2, p.det0(), p.coupling()]
+}
+
+/// True when any of `members` has motor rotors (a coupling `C ≠ 0`): its
+/// tile needs the coupled lanes (`Coeffs<true>`).
+#[inline(always)]
+pub(crate) fn coupled(members: &[Member]) -> bool {
+    members.iter().any(|m| m.pendulum.coupling() != 0.0)
 }
 
 /// The scalar fallback of [`crate::lanes::rhs_guarded`] for a chunk whose lane `l`

@@ -63,7 +63,13 @@ fn axpy_v<const M: usize>(y: &State, h: &V, coef: [f64; M], k: [&State; M]) -> S
 /// (the FTLE twin's): `([k1, ..., k7], y_new)`, through the same row loop
 /// as [`stages_major`].
 #[inline(always)]
-fn stages<F>(c: &Coeffs, y: &State, k1: &State, hs: &V, scalar: &F) -> ([State; 7], State)
+fn stages<F, const C: bool>(
+    c: &Coeffs<C>,
+    y: &State,
+    k1: &State,
+    hs: &V,
+    scalar: &F,
+) -> ([State; 7], State)
 where
     F: Fn(usize, &[f64; 4]) -> [f64; 4],
 {
@@ -80,7 +86,7 @@ where
 /// `Pendulum::rhs` in every lane of `ch` ([`rhs_guarded`] with the lanes'
 /// own models as the scalar fallback).
 #[inline(always)]
-fn rhs_of(members: &[Member], ch: &Chunk, y: &State) -> State {
+fn rhs_of<const C: bool>(members: &[Member], ch: &Chunk<C>, y: &State) -> State {
     rhs_guarded(&ch.c, y, &member_rhs(members, ch.who))
 }
 
@@ -90,7 +96,13 @@ fn rhs_of(members: &[Member], ch: &Chunk, y: &State) -> State {
 /// chunks, independent of one another, overlap in the out-of-order core
 /// (one chunk's attempt is a dependency chain of six right-hand sides).
 #[inline(always)]
-fn stages_major(members: &[Member], chunks: &[Chunk], run: &[bool], hs: &[V], st: &mut [Stages]) {
+fn stages_major<const C: bool>(
+    members: &[Member],
+    chunks: &[Chunk<C>],
+    run: &[bool],
+    hs: &[V],
+    st: &mut [Stages],
+) {
     let n = chunks.len();
     for c in 0..n {
         if run[c] {
@@ -163,8 +175,8 @@ fn axpy_row(y: &State, h: &V, row: &[(f64, usize)], k: &[State; 7]) -> State {
 /// One chunk of lanes: each lane an independent `Dopri5` run (and, for
 /// FTLE, its twin, stepped with the lane's steps).
 #[derive(Debug, Clone)]
-struct Chunk {
-    c: Coeffs,
+struct Chunk<const C: bool> {
+    c: Coeffs<C>,
     t: V,
     h: V,
     y: State,
@@ -221,19 +233,12 @@ struct Setup<'a> {
     q: Quantity,
 }
 
-impl Chunk {
+impl<const C: bool> Chunk<C> {
     fn empty() -> Self {
         let z = [0.0; LANES];
         let s = [z; 4];
         Self {
-            c: Coeffs {
-                j1: z,
-                j2: z,
-                k: z,
-                g1: z,
-                g2: z,
-                det0: z,
-            },
+            c: Coeffs::ZERO,
             t: z,
             h: z,
             y: s,
@@ -468,7 +473,7 @@ fn dense_crossing(o: &Outcome, st: &Stages, y_new: &State, l: usize) -> f64 {
 }
 
 /// Write the values of the finished lane `l` of `ch`.
-fn finish(ch: &Chunk, l: usize, s: &Setup, out: &mut [f64], flip: Option<f64>) {
+fn finish<const C: bool>(ch: &Chunk<C>, l: usize, s: &Setup, out: &mut [f64], flip: Option<f64>) {
     let i = ch.who[l];
     let m = &s.members[i];
     let y: [f64; 4] = std::array::from_fn(|j| ch.y[j][l]);
@@ -496,7 +501,7 @@ fn finish(ch: &Chunk, l: usize, s: &Setup, out: &mut [f64], flip: Option<f64>) {
 
 /// Integrate one tile with Dopri5 lanes; `q.width()` values per member.
 #[inline(always)]
-pub(crate) fn tile(
+pub(crate) fn tile<const C: bool>(
     q: &Quantity,
     members: &[Member],
     t_end: f64,
@@ -524,7 +529,7 @@ pub(crate) fn tile(
     queue.reverse();
     let fail = |i: usize, out: &mut [f64]| out[w * i..w * i + w].fill(f64::NAN);
     // Load lane l of ch with the next member that starts; false when none is left.
-    let next = |ch: &mut Chunk, l: usize, queue: &mut Vec<usize>, out: &mut [f64]| {
+    let next = |ch: &mut Chunk<C>, l: usize, queue: &mut Vec<usize>, out: &mut [f64]| {
         while let Some(i) = queue.pop() {
             if ch.load(l, i, &s) {
                 return true;
@@ -535,7 +540,7 @@ pub(crate) fn tile(
         false
     };
     let nch = queue.len().div_ceil(LANES).clamp(1, CHUNKS);
-    let mut chunks = vec![Chunk::empty(); nch];
+    let mut chunks = vec![Chunk::<C>::empty(); nch];
     for ch in chunks.iter_mut() {
         for l in 0..LANES {
             next(ch, l, &mut queue, out);

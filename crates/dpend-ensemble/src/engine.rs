@@ -1,6 +1,6 @@
 //! Tiles of lanes, threads over tiles, and what each lane reports.
 
-use crate::common::{coefficients, member_rhs, next_step};
+use crate::common::{coefficients, coupled, member_rhs, next_step, set_coefficients};
 use crate::lanes::{self, Coeffs, State, LANES, TRIG_LIMIT, V};
 use dpend_analysis::poincare::{wrap_angle, Coord, PoincareSection};
 use dpend_models::Pendulum;
@@ -132,8 +132,9 @@ fn rk4_scalar(p: &Pendulum, y: &[f64; 4], k1: &[f64; 4], hs: f64) -> [f64; 4] {
     std::array::from_fn(|j| dpend_ode::rk4::increment(y[j], k1[j], k2[j], k3[j], k4[j], h6))
 }
 
-/// The working set of one tile: chunks of [`LANES`] lanes.
-struct Tile {
+/// The working set of one tile: chunks of [`LANES`] lanes (with the rotors'
+/// coupling when `C`).
+struct Tile<const C: bool> {
     y: Vec<State>,
     k1: Vec<State>,
     /// The inner stages of the step in progress (stage-major stepping).
@@ -142,7 +143,7 @@ struct Tile {
     k4: Vec<State>,
     /// Chunks whose angles the lane `sin_cos` covers in this step.
     fast: Vec<bool>,
-    c: Vec<Coeffs>,
+    c: Vec<Coeffs<C>>,
     /// Member index of every lane slot.
     who: Vec<usize>,
     /// Lanes still running.
@@ -158,7 +159,7 @@ fn set(s: &mut [State], slot: usize, j: usize, v: f64) {
     s[slot / LANES][j][slot % LANES] = v;
 }
 
-impl Tile {
+impl<const C: bool> Tile<C> {
     /// Lanes for `starts` (with their members' pendulums), padded to whole
     /// chunks with copies of the first lane.
     #[inline(always)]
@@ -172,27 +173,15 @@ impl Tile {
             k3: vec![zero; nch],
             k4: vec![zero; nch],
             fast: vec![true; nch],
-            c: vec![
-                Coeffs {
-                    j1: [0.0; LANES],
-                    j2: [0.0; LANES],
-                    k: [0.0; LANES],
-                    g1: [0.0; LANES],
-                    g2: [0.0; LANES],
-                    det0: [0.0; LANES],
-                };
-                nch
-            ],
+            c: vec![Coeffs::ZERO; nch],
             who: vec![0; nch * LANES],
             n: starts.len(),
         };
         for slot in 0..nch * LANES {
             let (m, y0) = starts[if slot < starts.len() { slot } else { 0 }];
             t.who[slot] = m;
-            let [j1, j2, k, g1, g2, det0] = coefficients(&members[m].pendulum);
             let (ch, l) = (slot / LANES, slot % LANES);
-            let c = &mut t.c[ch];
-            (c.j1[l], c.j2[l], c.k[l], c.g1[l], c.g2[l], c.det0[l]) = (j1, j2, k, g1, g2, det0);
+            set_coefficients(&mut t.c[ch], l, &coefficients(&members[m].pendulum));
             for j in 0..4 {
                 t.y[ch][j][l] = y0[j];
             }
@@ -292,6 +281,7 @@ impl Tile {
         d.g1[lt] = src.g1[lf];
         d.g2[lt] = src.g2[lf];
         d.det0[lt] = src.det0[lf];
+        d.c0[lt] = src.c0[lf];
         self.who[to] = self.who[from];
     }
 }
@@ -334,9 +324,22 @@ pub fn run_tile(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64
     });
 }
 
-/// [`run_tile`]'s work, inlined into each of pulp's feature-specific copies.
+/// [`run_tile`]'s work, inlined into each of pulp's feature-specific copies:
+/// the lanes with the rotors' coupling if any member of the tile has rotors,
+/// the plain lanes otherwise (one choice per tile, so a map without rotors
+/// pays nothing for them).
 #[inline(always)]
 fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) {
+    if coupled(members) {
+        tile_body_as::<true>(q, members, opts, out)
+    } else {
+        tile_body_as::<false>(q, members, opts, out)
+    }
+}
+
+/// [`tile_body`] with the lanes' coupling fixed (`C`).
+#[inline(always)]
+fn tile_body_as<const C: bool>(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) {
     if matches!(q, Quantity::Poincare { .. }) && !matches!(opts.method, Method::Rk4 { .. }) {
         // Only the RK4 lanes locate section crossings (MapSpec::validate
         // rejects other methods for this kind with a message).
@@ -345,9 +348,9 @@ fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) 
     }
     let dt = match opts.method {
         Method::Rk4 { dt } => dt,
-        Method::Gl4 { dt } => return crate::gl4::tile(q, members, dt, opts.t_end, out),
+        Method::Gl4 { dt } => return crate::gl4::tile::<C>(q, members, dt, opts.t_end, out),
         Method::Dopri5 { rtol, atol } => {
-            return crate::dp5::tile(q, members, opts.t_end, rtol, atol, out)
+            return crate::dp5::tile::<C>(q, members, opts.t_end, rtol, atol, out)
         }
     };
     let opts = &Rk4Options {
@@ -355,14 +358,14 @@ fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) 
         t_end: opts.t_end,
     };
     match *q {
-        Quantity::FlipTime => flip_tile(members, opts, out),
-        Quantity::Ftle { d0, renorm_steps } => ftle_tile(members, opts, d0, renorm_steps, out),
+        Quantity::FlipTime => flip_tile::<C>(members, opts, out),
+        Quantity::Ftle { d0, renorm_steps } => ftle_tile::<C>(members, opts, d0, renorm_steps, out),
         Quantity::Poincare {
             crossings, section, ..
-        } => poincare_tile(members, opts, crossings, &section, out),
+        } => poincare_tile::<C>(members, opts, crossings, &section, out),
         Quantity::EnergyError | Quantity::FinalState | Quantity::Work => {
             let starts: Vec<_> = members.iter().enumerate().map(|(i, m)| (i, m.y0)).collect();
-            let mut tile = Tile::new(members, &starts);
+            let mut tile = Tile::<C>::new(members, &starts);
             let mut t = 0.0;
             let mut steps = 0u64;
             while t != opts.t_end {
@@ -397,7 +400,7 @@ fn flipped(y: &[f64; 2]) -> bool {
 }
 
 #[inline(always)]
-fn flip_tile(members: &[Member], opts: &Rk4Options, out: &mut [f64]) {
+fn flip_tile<const C: bool>(members: &[Member], opts: &Rk4Options, out: &mut [f64]) {
     let mut starts = Vec::with_capacity(members.len());
     for (i, m) in members.iter().enumerate() {
         if flipped(&[m.y0[0], m.y0[1]]) {
@@ -410,7 +413,7 @@ fn flip_tile(members: &[Member], opts: &Rk4Options, out: &mut [f64]) {
     if starts.is_empty() {
         return;
     }
-    let mut tile = Tile::new(members, &starts);
+    let mut tile = Tile::<C>::new(members, &starts);
     let mut y_old = tile.y.clone();
     let mut t = 0.0;
     while t != opts.t_end && tile.n > 0 {
@@ -538,7 +541,7 @@ fn coord_value(p: &Pendulum, c: Coord, y: &[f64; 4], wrap: bool) -> f64 {
 }
 
 #[inline(always)]
-fn poincare_tile(
+fn poincare_tile<const C: bool>(
     members: &[Member],
     opts: &Rk4Options,
     k: usize,
@@ -579,7 +582,7 @@ fn poincare_tile(
     if starts.is_empty() {
         return;
     }
-    let mut tile = Tile::new(members, &starts);
+    let mut tile = Tile::<C>::new(members, &starts);
     let mut y_old = tile.y.clone();
     let mut k1_old = tile.k1.clone();
     let mut b_old: Vec<V> = tile
@@ -674,7 +677,13 @@ fn poincare_tile(
 }
 
 #[inline(always)]
-fn ftle_tile(members: &[Member], opts: &Rk4Options, d0: f64, every: usize, out: &mut [f64]) {
+fn ftle_tile<const C: bool>(
+    members: &[Member],
+    opts: &Rk4Options,
+    d0: f64,
+    every: usize,
+    out: &mut [f64],
+) {
     let n = members.len();
     let npad = n.div_ceil(LANES) * LANES;
     let e = 0.5 * d0;
@@ -688,7 +697,7 @@ fn ftle_tile(members: &[Member], opts: &Rk4Options, d0: f64, every: usize, out: 
         let y = members[i].y0;
         starts.push((i, [y[0] + e, y[1] + e, y[2] + e, y[3] + e]));
     }
-    let mut tile = Tile::new(members, &starts);
+    let mut tile = Tile::<C>::new(members, &starts);
     let nch = npad / LANES;
     let mut acc = vec![[0.0f64; LANES]; nch];
     let mut t = 0.0;

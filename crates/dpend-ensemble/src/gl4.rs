@@ -98,7 +98,7 @@ pub struct Gl4Chunk {
 impl Gl4Chunk {
     /// A chunk starting from `y` (with coefficients `c`).
     #[inline(always)]
-    pub fn new<F>(c: &Coeffs, y: State, scalar: &F) -> Self
+    pub fn new<F, const C: bool>(c: &Coeffs<C>, y: State, scalar: &F) -> Self
     where
         F: Fn(usize, &[f64; 4]) -> [f64; 4],
     {
@@ -139,9 +139,9 @@ impl Gl4Chunk {
     /// is the step actually taken, as the single solver records it) for the
     /// lanes in `live` (others are left as they are).
     #[inline(always)]
-    pub fn step<F>(
+    pub fn step<F, const C: bool>(
         &mut self,
-        c: &Coeffs,
+        c: &Coeffs<C>,
         t: f64,
         hs: f64,
         t_new: f64,
@@ -286,7 +286,7 @@ impl Iteration {
     /// One fixed-point iteration `Z ← h A F(Z)` of the lanes still
     /// iterating, and their stopping test.
     #[inline(always)]
-    fn iterate<F>(&mut self, ch: &Gl4Chunk, c: &Coeffs, hs: f64, scalar: &F)
+    fn iterate<F, const C: bool>(&mut self, ch: &Gl4Chunk, c: &Coeffs<C>, hs: f64, scalar: &F)
     where
         F: Fn(usize, &[f64; 4]) -> [f64; 4],
     {
@@ -380,9 +380,9 @@ impl Track {
 /// operations, lane for lane, as [`Gl4Chunk::step`] on each.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn step_pair<F, G>(
+fn step_pair<F, G, const C: bool>(
     (a, b): (&mut Gl4Chunk, &mut Gl4Chunk),
-    (ca, cb): (&Coeffs, &Coeffs),
+    (ca, cb): (&Coeffs<C>, &Coeffs<C>),
     (la, lb): (&[bool; LANES], &[bool; LANES]),
     (sa, sb): (&F, &G),
     t: f64,
@@ -412,8 +412,8 @@ fn step_pair<F, G>(
 
 /// The lanes of a GL4 tile: chunks over `idx` (member indices), padded with
 /// copies of the last one (not live).
-struct Lanes {
-    c: Vec<Coeffs>,
+struct Lanes<const C: bool> {
+    c: Vec<Coeffs<C>>,
     who: Vec<[usize; LANES]>,
     live: Vec<[bool; LANES]>,
     base: Vec<Gl4Chunk>,
@@ -422,7 +422,13 @@ struct Lanes {
 
 /// Integrate one tile with GL4 lanes at step `dt`; `q.width()` values per member.
 #[inline(always)]
-pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &mut [f64]) {
+pub(crate) fn tile<const C: bool>(
+    q: &Quantity,
+    members: &[Member],
+    dt: f64,
+    t_end: f64,
+    out: &mut [f64],
+) {
     let idx: Vec<usize> = (0..members.len())
         .filter(|&i| {
             let y = members[i].y0;
@@ -442,7 +448,7 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
         Quantity::Ftle { d0, renorm_steps } => (Some(d0), renorm_steps.max(1)),
         _ => (None, 1),
     };
-    let mut ls = Lanes {
+    let mut ls = Lanes::<C> {
         c: Vec::with_capacity(nch),
         who: Vec::with_capacity(nch),
         live: Vec::with_capacity(nch),
@@ -451,14 +457,7 @@ pub(crate) fn tile(q: &Quantity, members: &[Member], dt: f64, t_end: f64, out: &
     };
     for ch in 0..nch {
         let z = [0.0; LANES];
-        let mut c = Coeffs {
-            j1: z,
-            j2: z,
-            k: z,
-            g1: z,
-            g2: z,
-            det0: z,
-        };
+        let mut c = Coeffs::<C>::ZERO;
         let mut who = [0; LANES];
         let mut live = [false; LANES];
         let mut y = [z; 4];

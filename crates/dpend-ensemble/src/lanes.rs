@@ -48,8 +48,16 @@ pub fn sin_cos(x: &V) -> (V, V) {
 }
 
 /// The per-lane coefficients of the canonical form.
+///
+/// `COUPLED` says whether any lane has motor rotors, i.e. a constant
+/// coupling `C ≠ 0` in the mass matrix (`dpend_models::Pendulum::coupling`):
+/// the right-hand side then takes `Pendulum::rhs`'s coupled branch in every
+/// lane (bit for bit the plain one in a lane with `C = 0`, at the cost of a
+/// few more operations). A `Coeffs<false>` must hold `c0 = 0` in every lane;
+/// the engine picks `COUPLED` once per tile, so maps without rotors run the
+/// plain kernel.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Coeffs {
+pub struct Coeffs<const COUPLED: bool = false> {
     /// J1.
     pub j1: V,
     /// J2.
@@ -60,17 +68,33 @@ pub struct Coeffs {
     pub g1: V,
     /// G2.
     pub g2: V,
-    /// J1 J2 − K², computed as the model does.
+    /// J1 J2 − K², as the model has it (`Pendulum::det0`).
     pub det0: V,
+    /// The rotors' constant coupling C (0 in every lane unless `COUPLED`).
+    pub c0: V,
+}
+
+impl<const COUPLED: bool> Coeffs<COUPLED> {
+    /// Every coefficient 0 (lanes to be filled).
+    pub const ZERO: Self = Self {
+        j1: [0.0; LANES],
+        j2: [0.0; LANES],
+        k: [0.0; LANES],
+        g1: [0.0; LANES],
+        g2: [0.0; LANES],
+        det0: [0.0; LANES],
+        c0: [0.0; LANES],
+    };
 }
 
 /// The state of [`LANES`] pendulums: θ1, θ2, p1, p2.
 pub type State = [V; 4];
 
 /// The right-hand side of every lane: exactly `Pendulum::rhs` (without
-/// forces), lane by lane.
+/// forces), lane by lane; with `COUPLED`, its branch for rotors
+/// (`m12 = K cos Δ + C`, `det = (J1 J2 − K²) + K² sin² Δ − C (m12 + K cos Δ)`).
 #[inline(always)]
-pub fn rhs(c: &Coeffs, y: &State) -> State {
+pub fn rhs<const COUPLED: bool>(c: &Coeffs<COUPLED>, y: &State) -> State {
     let (s1, c1) = sin_cos(&y[0]);
     let (s2, c2) = sin_cos(&y[1]);
     let mut out = [[0.0; LANES]; 4];
@@ -79,9 +103,15 @@ pub fn rhs(c: &Coeffs, y: &State) -> State {
         let cd = madd(c1[i], c2[i], s1[i] * s2[i]);
         let kc = c.k[i] * cd;
         let ks = c.k[i] * sd;
-        let inv = 1.0 / madd(ks, ks, c.det0[i]);
-        let w1 = madd(c.j2[i], y[2][i], -(kc * y[3][i])) * inv;
-        let w2 = madd(c.j1[i], y[3][i], -(kc * y[2][i])) * inv;
+        // `Pendulum::velocities_with`, operation for operation.
+        let (m12, inv) = if COUPLED {
+            let m12 = kc + c.c0[i];
+            (m12, 1.0 / (madd(ks, ks, c.det0[i]) - c.c0[i] * (m12 + kc)))
+        } else {
+            (kc, 1.0 / madd(ks, ks, c.det0[i]))
+        };
+        let w1 = madd(c.j2[i], y[2][i], -(m12 * y[3][i])) * inv;
+        let w2 = madd(c.j1[i], y[3][i], -(m12 * y[2][i])) * inv;
         let t3 = ks * w1 * w2;
         out[0][i] = w1;
         out[1][i] = w2;
@@ -95,7 +125,7 @@ pub fn rhs(c: &Coeffs, y: &State) -> State {
 /// `Pendulum::rhs`) for any lane whose angles are beyond the lane
 /// `sin_cos`'s range. Bit for bit `Pendulum::rhs` in every lane.
 #[inline(always)]
-pub fn rhs_guarded<F>(c: &Coeffs, y: &State, scalar: &F) -> State
+pub fn rhs_guarded<F, const COUPLED: bool>(c: &Coeffs<COUPLED>, y: &State, scalar: &F) -> State
 where
     F: Fn(usize, &[f64; 4]) -> [f64; 4],
 {
@@ -128,7 +158,7 @@ fn axpy(y: &State, a: f64, k: &State) -> State {
 
 /// The stage `rhs(y + a k)` of an RK4 step (`a` = `hs / 2` or `hs`).
 #[inline(always)]
-pub fn stage(c: &Coeffs, y: &State, a: f64, k: &State) -> State {
+pub fn stage<const COUPLED: bool>(c: &Coeffs<COUPLED>, y: &State, a: f64, k: &State) -> State {
     rhs(c, &axpy(y, a, k))
 }
 

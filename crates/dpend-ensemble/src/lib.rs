@@ -15,6 +15,11 @@
 //!   adaptive Dormand–Prince 5(4) with a step size per lane; each lane bit for
 //!   bit [`dpend_ode::Gauss`] / [`dpend_ode::Dopri5`] for its start (chosen
 //!   with [`engine::Method`]);
+//! - rigs (`dpend_models::RigParams`: motor rotors, a constant coupling C
+//!   in the mass matrix) take the lanes' coupled right-hand side
+//!   ([`lanes::Coeffs`]`<true>`), still bit for bit `Pendulum::rhs`; the
+//!   choice is made once per tile, so tiles without rotors run the plain
+//!   kernel at its full speed;
 //! - [`engine`]: tiles of [`engine::TILE`] pendulums on the rayon pool, no
 //!   allocation inside the step loop, early exit per lane for flip times
 //!   (a flipped lane, or one with all its Poincaré crossings, is swapped

@@ -4,7 +4,7 @@
 use dpend_ensemble::engine::{crossing, run, Member, Options, Quantity};
 use dpend_ensemble::lanes::{self, LANES, TRIG_LIMIT};
 use dpend_ensemble::map::{shard_rows, Axis, MapSpec, Param};
-use dpend_models::Pendulum;
+use dpend_models::{Pendulum, RigParams};
 use dpend_ode::{Rk4, Stepper};
 use std::f64::consts::PI;
 
@@ -76,20 +76,36 @@ fn starts(n: usize, seed: u64) -> Vec<[f64; 4]> {
         .collect()
 }
 
+/// The lab rig of `data/dfki` (motor rotors: a coupling C ≠ 0, a negative
+/// inertia of link 2 about its centre of mass).
+fn rig() -> Pendulum {
+    RigParams::dfki_c0().pendulum().unwrap()
+}
+
 /// Every lane's final state is bit for bit `Rk4` on `Pendulum` (chaotic
 /// starts included, where any difference would grow), for a step that
-/// divides the span and one that does not, with per-lane parameters.
+/// divides the span and one that does not, with per-lane parameters: tiles
+/// of plain pendulums, and tiles mixing them with rigs (the coupled lanes).
 #[test]
 fn lanes_equal_the_single_solver_bit_for_bit() {
     let ys = starts(301, 7);
-    let pends: Vec<Pendulum> = (0..ys.len())
-        .map(|i| match i % 3 {
+    let mixed: Vec<Pendulum> = (0..ys.len())
+        .map(|i| match i % 4 {
             0 => Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap(),
             1 => Pendulum::rods(2.0, 1.0, 1.0, 1.5, 9.81).unwrap(),
+            2 => rig(),
             _ => Pendulum::point_masses(1.0 + i as f64 * 0.01, 0.5, 0.7, 1.2, 3.7).unwrap(),
         })
         .collect();
-    for (dt, t_end) in [(0.01, 5.0), (0.013, 3.0)] {
+    // The first 128 (one tile) without rigs: the plain lanes.
+    let plain: Vec<Pendulum> = (0..ys.len())
+        .map(|i| match (i < 128, i % 4) {
+            (true, 2) => Pendulum::rods(1.0, 3.0, 0.4, 0.9, 9.81).unwrap(),
+            _ => mixed[i],
+        })
+        .collect();
+    assert!(rig().coupling() != 0.0);
+    for ((dt, t_end), pends) in [((0.01, 5.0), &mixed), ((0.013, 3.0), &plain)] {
         let opts = Options::rk4(dt, t_end);
         let mut out = vec![0.0; 4 * ys.len()];
         let member = |i: usize| Member {
@@ -290,6 +306,63 @@ fn ftle_separates_regular_from_chaotic() {
     );
     assert!(out[0].abs() < 0.2 && out[2].abs() < 0.2, "{out:?}");
     assert!(out[1] > 0.8, "{out:?}");
+}
+
+/// FTLE lanes (a twin per lane) of rigs and plain pendulums in one tile, bit
+/// for bit Benettin's loop the scalar way: both trajectories stepped by
+/// `Rk4`, the twin renormalised back to `d0` every `k` steps.
+#[test]
+fn ftle_lanes_equal_the_scalar_loop_for_rigs() {
+    let (d0, k, dt, t_end) = (1e-8, 7usize, 0.01, 3.0);
+    let ms: Vec<Member> = starts(37, 5)
+        .into_iter()
+        .enumerate()
+        .map(|(i, y)| {
+            let pendulum = if i % 2 == 0 {
+                rig()
+            } else {
+                Pendulum::rods(1.0, 1.0, 1.0, 1.0, 9.81).unwrap()
+            };
+            // Momenta of the rig's size (its inertias are ~0.05 kg m²).
+            let s = if i % 2 == 0 { 0.05 } else { 1.0 };
+            Member {
+                pendulum,
+                y0: [y[0], y[1], s * y[2], s * y[3]],
+            }
+        })
+        .collect();
+    let mut out = vec![0.0; ms.len()];
+    let q = Quantity::Ftle {
+        d0,
+        renorm_steps: k,
+    };
+    run(&q, ms.len(), |i| ms[i], &Options::rk4(dt, t_end), &mut out);
+    for (i, m) in ms.iter().enumerate() {
+        let e = 0.5 * d0;
+        let mut a = Rk4::new(m.pendulum, 0.0, m.y0, t_end, dt).unwrap();
+        let tw = m.y0.map(|v| v + e);
+        let mut b = Rk4::new(m.pendulum, 0.0, tw, t_end, dt).unwrap();
+        let (mut acc, mut n) = (0.0, 0usize);
+        while !a.finished() {
+            a.step().unwrap();
+            b.step().unwrap();
+            n += 1;
+            if n % k == 0 || a.finished() {
+                let (ya, yb) = (*a.y(), *b.y());
+                let mut d2 = 0.0;
+                for j in 0..4 {
+                    let dj = yb[j] - ya[j];
+                    d2 += dj * dj;
+                }
+                let d = d2.sqrt();
+                acc += (d / d0).ln();
+                let r = d0 / d;
+                let nb: [f64; 4] = std::array::from_fn(|j| ya[j] + (yb[j] - ya[j]) * r);
+                b = Rk4::new(m.pendulum, a.t(), nb, t_end, dt).unwrap();
+            }
+        }
+        assert_eq!(out[i].to_bits(), (acc / t_end).to_bits(), "member {i}");
+    }
 }
 
 /// Any split of the rows gives the same bits as the whole map.

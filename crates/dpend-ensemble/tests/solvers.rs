@@ -3,7 +3,7 @@
 
 use dpend_ensemble::engine::{run, run_tile, Member, Options, Quantity};
 use dpend_ensemble::lanes::LANES;
-use dpend_models::Pendulum;
+use dpend_models::{Pendulum, RigParams};
 use dpend_ode::{Dopri5, Dopri5Options, Gauss, GaussOrder, Rk4, Stepper};
 use std::f64::consts::PI;
 
@@ -14,21 +14,30 @@ fn rng(state: &mut u64) -> f64 {
     (*state >> 11) as f64 / (1u64 << 53) as f64
 }
 
-/// Random starts, chaotic ones among them, with per-member parameters.
+/// Random starts, chaotic ones among them, with per-member parameters: every
+/// fourth member the lab rig of `data/dfki` (motor rotors, so its tiles take
+/// the coupled lanes), with momenta of its size.
 fn members(n: usize, seed: u64, spread: f64) -> Vec<Member> {
     let mut st = seed;
     (0..n)
         .map(|i| {
-            let pendulum = match i % 3 {
-                0 => Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap(),
-                1 => Pendulum::rods(2.0, 1.0, 1.0, 1.5, 9.81).unwrap(),
-                _ => Pendulum::point_masses(1.0 + i as f64 * 0.01, 0.5, 0.7, 1.2, 3.7).unwrap(),
+            let (pendulum, p_scale) = match i % 4 {
+                0 => (
+                    Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap(),
+                    1.0,
+                ),
+                1 => (Pendulum::rods(2.0, 1.0, 1.0, 1.5, 9.81).unwrap(), 1.0),
+                2 => (RigParams::dfki_c0().pendulum().unwrap(), 0.05),
+                _ => (
+                    Pendulum::point_masses(1.0 + i as f64 * 0.01, 0.5, 0.7, 1.2, 3.7).unwrap(),
+                    1.0,
+                ),
             };
             let y0 = [
                 (rng(&mut st) - 0.5) * 2.0 * spread,
                 (rng(&mut st) - 0.5) * 2.0 * spread,
-                (rng(&mut st) - 0.5) * 4.0 * spread / PI,
-                (rng(&mut st) - 0.5) * 4.0 * spread / PI,
+                (rng(&mut st) - 0.5) * 4.0 * spread / PI * p_scale,
+                (rng(&mut st) - 0.5) * 4.0 * spread / PI * p_scale,
             ];
             Member { pendulum, y0 }
         })
