@@ -47,9 +47,14 @@ pub fn scenario(data: &[u8]) {
     let Ok(text) = std::str::from_utf8(data) else {
         return;
     };
-    let Ok(file) = sc::parse_scenario(text, "fuzz.toml") else {
+    let Ok(mut file) = sc::parse_scenario(text, "fuzz.toml") else {
         return;
     };
+    // `[rig] params` names a file to read: the keys beside it are fuzzed
+    // without it.
+    if let Some(r) = &mut file.rig {
+        r.params = None;
+    }
     let drives = [&file.drive.shoulder, &file.drive.elbow, &file.drive.pivot];
     let file_reads = drives
         .iter()
@@ -66,6 +71,8 @@ pub fn scenario(data: &[u8]) {
         model: &model,
         state: &state,
         solver: &solver,
+        params: &None,
+        rig: &None,
     };
     let Ok(layered) = sc::layered_with(Some(file), &src) else {
         return;
@@ -86,6 +93,7 @@ pub fn scenario(data: &[u8]) {
     let Ok(pendulum) = layered.pendulum() else {
         return;
     };
+    let _ = layered.model_warnings(&pendulum, Some("map"));
     if let Ok(y0) = layered.initial_state(&pendulum) {
         assert!(
             y0.iter().all(|v| v.is_finite()),

@@ -33,6 +33,7 @@ from . import _native
 from ._native import IntegrationError, Pendulum, Preset, preset, presets
 from ._native import Drives, Friction, JointFriction, PivotMotion, TorqueDrive, simulate_friction
 from ._native import Scenario, load_scenario
+from ._native import RigParams, load_params
 from ._analysis import __all__ as _analysis_all
 from ._analysis import _Result
 from ._analysis import (
@@ -66,8 +67,10 @@ __all__ = [
     "Friction",
     "JointFriction",
     "PivotMotion",
+    "RigParams",
     "Scenario",
     "TorqueDrive",
+    "load_params",
     "load_scenario",
     "simulate_friction",
     "IntegrationError",

@@ -35,6 +35,12 @@ pub struct ScenarioArgs {
     /// Scenario file (TOML; see examples/scenario.toml): model, start and solver settings, under the flags.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// A lab rig's parameter file (YAML: m1 m2 l1 l2 r1 r2 I1 I2 Ir gr b1 b2 cf1 cf2 tl1 tl2 g): the model (inertias about the joints, motor rotors), its friction b, cf·atan(100 v) and torque limits; not with the model flags. Overrides the scenario file's [rig].
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: Option<PathBuf>,
+    /// A rig's parameters given as a value (the Python package): as `--params` would give them.
+    #[arg(skip)]
+    pub rig: Option<dpend::models::RigParams>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
@@ -183,8 +189,14 @@ pub struct FrictionArgs {
     #[arg(long, value_name = "B,TK,TS")]
     pub elbow_friction: Option<String>,
     /// Use the smooth friction law -kinetic*tanh(v/WIDTH) (rad/s) instead of exact stick-slip.
-    #[arg(long, value_name = "WIDTH")]
+    #[arg(long, value_name = "WIDTH", conflicts_with = "atan_friction")]
     pub smooth_friction: Option<f64>,
+    /// Use the lab rig's friction law -kinetic*atan(K v) (K in s/rad, > 0; a rig's --params use it with K = 100) instead of exact stick-slip.
+    #[arg(long, value_name = "K")]
+    pub atan_friction: Option<f64>,
+    /// Torque limits of the shoulder and elbow drives, N m (> 0, inf for none): each drive torque is clipped to ±T [default: the rig's tl1,tl2 with --params, else none].
+    #[arg(long, value_name = "T1,T2")]
+    pub torque_limit: Option<String>,
     /// Shoulder drive torque: constant:T | sine:AMPLITUDE,FREQUENCY_HZ[,PHASE_RAD] | step:TIME,BEFORE,AFTER | table:FILE.csv | none.
     #[arg(long, value_name = "SPEC")]
     pub shoulder_torque: Option<String>,

@@ -59,7 +59,11 @@ pub fn run(args: &ClassifyArgs) -> anyhow::Result<()> {
     l.require_free("classify")?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
-    for w in start_warnings(&p, &y0, l.preset_name()) {
+    for w in l
+        .model_warnings(&p, Some("classify"))
+        .into_iter()
+        .chain(start_warnings(&p, &y0, l.preset_name()))
+    {
         note!("warning: {w}");
     }
     let opts = ClassifyOptions {

@@ -5,7 +5,7 @@ use crate::args::{Format, ModelArgs, SolverArgs, StateArgs};
 use crate::error::note;
 use crate::error::UsageError;
 use crate::output::with_exporter;
-use crate::scenario::{layered, Layered, Sources};
+use crate::scenario::{add_rig_json, layered, Layered, Sources};
 use clap::{Args, ValueEnum};
 use dpend::analysis::linearize::{
     equilibrium, linearization_error, linearize as lin, Basis, Complex, Coordinates, Input, Joint,
@@ -90,9 +90,12 @@ pub struct LinearizeArgs {
     /// Start from a named scenario (see `dpend presets`); only its model is used.
     #[arg(long)]
     pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml); only its [model] is used.
+    /// Scenario file (TOML; see examples/scenario.toml); only its [model] (or [rig]) is used.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the model (its friction is not used); not with the model flags.
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
@@ -119,9 +122,12 @@ pub struct LinerrArgs {
     /// Start from a named scenario (see `dpend presets`); only its model is used.
     #[arg(long)]
     pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml); only its [model] is used.
+    /// Scenario file (TOML; see examples/scenario.toml); only its [model] (or [rig]) is used.
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the model (its friction is not used); not with the model flags.
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
@@ -161,20 +167,27 @@ pub struct LinerrArgs {
 /// the error, with the vectors' slack.
 pub const LINERR_SAMPLE_BYTES: f64 = 160.0;
 
+/// The model of the layers (preset, file, `--params`, flags) and what to
+/// warn about it (`command`: the rig's friction is not used).
 fn model_only(
     preset: &Option<String>,
     config: &Option<PathBuf>,
+    params: &Option<PathBuf>,
     model: &ModelArgs,
-) -> Result<(Layered, Pendulum), UsageError> {
+    command: &str,
+) -> Result<(Layered, Pendulum, Vec<String>), UsageError> {
     let l = layered(&Sources {
         preset,
         config,
         model,
         state: &StateArgs::default(),
         solver: &SolverArgs::default(),
+        params,
+        rig: &None,
     })?;
     let p = l.pendulum()?;
-    Ok((l, p))
+    let w = l.model_warnings(&p, Some(command));
+    Ok((l, p, w))
 }
 
 fn usage_or(e: AnalysisError) -> anyhow::Error {
@@ -246,8 +259,19 @@ fn cstr(c: Complex) -> String {
 
 fn describe(p: &Pendulum) -> String {
     let [a, b] = *p.links();
+    let r = p.rotors();
+    let rotors = if r == dpend::models::Rotors::NONE {
+        String::new()
+    } else {
+        format!(
+            ", rotors: inertia {} kg m^2, gear ratio {} (coupling C = {} kg m^2)",
+            r.inertia,
+            r.gear,
+            p.coupling()
+        )
+    };
     format!(
-        "{} pendulum: m = ({}, {}) kg, l = ({}, {}) m, c = ({}, {}) m, I = ({}, {}) kg m^2, g = {} m/s^2",
+        "{} pendulum: m = ({}, {}) kg, l = ({}, {}) m, c = ({}, {}) m, I = ({}, {}) kg m^2, g = {} m/s^2{rotors}",
         p.kind().name(),
         a.m,
         b.m,
@@ -261,7 +285,8 @@ fn describe(p: &Pendulum) -> String {
     )
 }
 
-fn json_doc(p: &Pendulum, preset: Option<&str>, l: &Linearization) -> serde_json::Value {
+fn json_doc(p: &Pendulum, layers: &Layered, l: &Linearization) -> serde_json::Value {
+    let preset = layers.preset_name();
     let c = |z: Complex| json!([z.re, z.im]);
     let modes: Vec<serde_json::Value> = l
         .modes
@@ -286,11 +311,13 @@ fn json_doc(p: &Pendulum, preset: Option<&str>, l: &Linearization) -> serde_json
         json!({"rank": k.rank, "singular_values": k.singular_values,
                "condition": if k.condition.is_finite() { json!(k.condition) } else { json!(null) }})
     });
+    let mut model = json!({"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients(),
+                  "links": p.links().map(|k| json!({"m": k.m, "l": k.l, "c": k.c, "i": k.i}))});
+    add_rig_json(&mut model, p, layers.rig());
     json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": preset,
-        "model": {"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients(),
-                  "links": p.links().map(|k| json!({"m": k.m, "l": k.l, "c": k.c, "i": k.i}))},
+        "model": model,
         "about": l.equilibrium.name(),
         "state": l.basis.names(),
         "inputs": l.input.names(),
@@ -305,7 +332,16 @@ fn json_doc(p: &Pendulum, preset: Option<&str>, l: &Linearization) -> serde_json
 
 /// `dpend linearize`.
 pub fn linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
-    let (layers, p) = model_only(&args.preset, &args.config, &args.model)?;
+    let (layers, p, warnings) = model_only(
+        &args.preset,
+        &args.config,
+        &args.params,
+        &args.model,
+        "linearize",
+    )?;
+    for w in &warnings {
+        note!("warning: {w}");
+    }
     let basis = Basis {
         coordinates: match args.coordinates {
             CoordinatesArg::Absolute => Coordinates::Absolute,
@@ -324,7 +360,7 @@ pub fn linearize(args: &LinearizeArgs) -> anyhow::Result<()> {
     let mut out = String::new();
     match args.format {
         LinFormat::Json => {
-            let _ = writeln!(out, "{}", json_doc(&p, layers.preset_name(), &l));
+            let _ = writeln!(out, "{}", json_doc(&p, &layers, &l));
         }
         LinFormat::Matlab => {
             let _ = writeln!(
@@ -454,7 +490,18 @@ fn parse_list(s: &str, degrees: bool) -> Result<Vec<f64>, UsageError> {
 
 /// `dpend linerr`.
 pub fn linerr(args: &LinerrArgs) -> anyhow::Result<()> {
-    let (layers, p) = model_only(&args.preset, &args.config, &args.model)?;
+    let (layers, p, warnings) = model_only(
+        &args.preset,
+        &args.config,
+        &args.params,
+        &args.model,
+        "linerr",
+    )?;
+    if !args.quiet {
+        for w in &warnings {
+            note!("warning: {w}");
+        }
+    }
     let deflections = match &args.deflect {
         Some(list) => parse_list(list, args.degrees)?,
         None => vec![2f64.to_radians(), 5f64.to_radians()],
@@ -476,10 +523,12 @@ pub fn linerr(args: &LinerrArgs) -> anyhow::Result<()> {
         "`--t-end` / `--dt` (times the deflections)",
     )?;
     let series = linearization_error(&p, &deflections, &opts).map_err(usage_or)?;
+    let mut model = json!({"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()});
+    add_rig_json(&mut model, &p, layers.rig());
     let meta = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": layers.preset_name(),
-        "model": {"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()},
+        "model": model,
         "about": opts.about.name(),
         "joint": match opts.joint { Joint::Shoulder => "shoulder", Joint::Elbow => "elbow" },
         "deflections_rad": deflections,

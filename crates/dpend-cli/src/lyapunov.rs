@@ -193,14 +193,20 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
     let y0 = l.initial_state(&p)?;
     let integrator = l.integrator(1e-10)?;
     if !args.quiet {
-        for w in start_warnings(&p, &y0, l.preset_name()) {
+        for w in l
+            .model_warnings(&p, Some("lyapunov"))
+            .into_iter()
+            .chain(start_warnings(&p, &y0, l.preset_name()))
+        {
             note!("warning: {w}");
         }
     }
+    let mut model = json!({"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()});
+    crate::scenario::add_rig_json(&mut model, &p, l.rig());
     let mut meta = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": l.preset_name(),
-        "model": {"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()},
+        "model": model,
         "initial": {"theta1": y0[0], "theta2": y0[1], "p1": y0[2], "p2": y0[3]},
         "integrator": {"method": integrator.method.name(), "rtol": integrator.rtol, "atol": integrator.atol},
         "units": "exponents in 1/s",

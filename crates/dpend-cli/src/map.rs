@@ -210,13 +210,64 @@ pub fn side_file(npy: &Path) -> PathBuf {
     npy.with_extension("json")
 }
 
-fn pendulum_json(p: &Pendulum) -> Value {
+/// The base pendulum of a map, as its side file records it: the links (c
+/// and i about the centres of mass) and g, and for a rig also its model's
+/// parameters as the parameter file names them (`rig`: m1 m2 l1 l2 r1 r2
+/// I1 I2 Ir gr g), the rotors and the mass matrix's coupling C. The rig's
+/// friction and torque limits, which a map does not use, are under the side
+/// file's `rig_not_used`.
+fn pendulum_json(p: &Pendulum, rig: Option<&crate::scenario::Rig>) -> Value {
     let [a, b] = p.links();
-    json!({
+    let mut v = json!({
         "model": p.kind().name(),
         "m1": a.m, "m2": b.m, "l1": a.l, "l2": b.l, "c1": a.c, "c2": b.c, "i1": a.i, "i2": b.i,
         "g": p.g(),
-    })
+    });
+    if p.kind() == dpend::models::ModelKind::Rig || p.coupling() != 0.0 {
+        let r = p.rotors();
+        v["rotor_inertia"] = json!(r.inertia);
+        v["gear_ratio"] = json!(r.gear);
+        v["coupling"] = json!(p.coupling());
+    }
+    if let Some(r) = rig {
+        let all = crate::scenario::rig_json(&r.params);
+        let model: serde_json::Map<String, Value> = all
+            .as_object()
+            .into_iter()
+            .flatten()
+            .filter(|(k, _)| !RIG_NOT_USED.contains(&k.as_str()))
+            .map(|(k, v)| (k.clone(), v.clone()))
+            .collect();
+        v["rig"] = Value::Object(model);
+    }
+    v
+}
+
+/// The rig's parameters a map does not use (it integrates the conservative
+/// pendulum).
+const RIG_NOT_USED: [&str; 6] = ["b1", "b2", "cf1", "cf2", "tl1", "tl2"];
+
+/// The rig's friction and torque limits, when it has any, as the side file
+/// records them: not used.
+fn rig_not_used(rig: Option<&crate::scenario::Rig>) -> Option<Value> {
+    let r = rig?;
+    let p = &r.params;
+    let any = [p.b1, p.b2, p.cf1, p.cf2].iter().any(|&v| v != 0.0)
+        || p.tl1.is_finite()
+        || p.tl2.is_finite();
+    if !any {
+        return None;
+    }
+    let all = crate::scenario::rig_json(p);
+    let mut m: serde_json::Map<String, Value> = RIG_NOT_USED
+        .iter()
+        .map(|k| ((*k).to_string(), all[*k].clone()))
+        .collect();
+    m.insert(
+        "why".into(),
+        json!("a map integrates the free, conservative pendulum: the rig's friction and torque limits are not used"),
+    );
+    Some(Value::Object(m))
 }
 
 fn axis_unit(a: &Axis) -> &'static str {
@@ -472,6 +523,9 @@ pub struct MapPlan {
     pub full_shape: Vec<usize>,
     /// The JSON side file but its `npy_sha256`.
     pub meta: Value,
+    /// What to warn about the model (the rig's friction, not used; its
+    /// unphysical parameters).
+    pub warnings: Vec<String>,
 }
 
 /// Check a map request and lay the map out: the defaults, the
@@ -532,9 +586,12 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         model: &args.scenario.model,
         state: &state,
         solver: &args.solver,
+        params: &args.scenario.params,
+        rig: &args.scenario.rig,
     })?;
     lay.require_free("map")?;
     let base = lay.pendulum()?;
+    let warnings = lay.model_warnings(&base, Some("map"));
     let y0 = lay.initial_state(&base)?;
     let start = base.velocity_state(&y0);
     let t_end = lay.t_end(false, if poincare { 1000.0 } else { 10.0 })?;
@@ -609,7 +666,7 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         "x": axis_json(&x),
         "y": axis_json(&y),
         "layout": if poincare { "value[row][col][n][i]: row = y index, col = x index, n = crossing (time order), i = 0 for the x coordinate, 1 for the y coordinate; NaN after the orbit's last crossing before t_end and for seeds that cannot have the energy" } else { "value[row][col]: row = y index, col = x index; x varies fastest" },
-        "pendulum": pendulum_json(&base),
+        "pendulum": pendulum_json(&base, lay.rig()),
         "start": {"theta1": start[0], "theta2": start[1], "omega1": start[2], "omega2": start[3]},
         "method": method.name(),
         "step": match method { Method::Rk4 { dt } | Method::Gl4 { dt } => json!(dt), Method::Dopri5 { .. } => Value::Null },
@@ -652,6 +709,9 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
             o.remove("ftle");
         }
     }
+    if let Some(v) = rig_not_used(lay.rig()) {
+        meta["rig_not_used"] = v;
+    }
     Ok(MapPlan {
         kind: args.kind,
         spec,
@@ -660,6 +720,7 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         shape,
         full_shape,
         meta,
+        warnings,
     })
 }
 
@@ -713,6 +774,11 @@ impl MapPlan {
 pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     crate::npy::check_file_name("output", &args.output)?;
     let plan = plan(&args.request())?;
+    if !args.quiet {
+        for w in &plan.warnings {
+            note!("warning: {w}");
+        }
+    }
     let MapPlan {
         spec, rows, shape, ..
     } = &plan;

@@ -209,9 +209,12 @@ fn range(field: &str, text: &str, scale: f64) -> Result<([f64; 2], usize), Usage
 }
 
 fn scenario_name(l: &Layered) -> String {
-    l.preset_name()
-        .map(|p| format!("--preset {p}"))
-        .unwrap_or_else(|| "custom scenario".into())
+    match (l.preset_name(), l.rig()) {
+        (Some(p), Some(r)) => format!("--preset {p}, {}", r.source),
+        (None, Some(r)) => r.source.clone(),
+        (Some(p), None) => format!("--preset {p}"),
+        (None, None) => "custom scenario".into(),
+    }
 }
 
 /// Sample `(t, canonical state)` every `dt` over `[0, t_end]`.
@@ -258,13 +261,19 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     let l = layered(&args.scenario.sources(&args.solver))?;
     if args.kind != PlotKind::Stiction {
         l.require_free("plot")?;
-        if l.forces(&args.friction)?.is_some() {
+        if l.forces_besides_rig(&args.friction)?.is_some() {
             return Err(usage(
                 "the friction and drive flags apply only to `dpend plot stiction`",
             ));
         }
     }
     let p = l.pendulum()?;
+    if !args.quiet {
+        let analysis = (args.kind != PlotKind::Stiction).then_some("plot");
+        for w in l.model_warnings(&p, analysis) {
+            note!("warning: {w}");
+        }
+    }
     let integ = l.integrator(1e-10)?;
     let theme = Theme::default();
     let from = scenario_name(&l);
@@ -720,7 +729,11 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     let y0 = l.initial_state(&p)?;
     let integ = l.integrator(1e-10)?;
     if !args.quiet {
-        for w in start_warnings(&p, &y0, l.preset_name()) {
+        for w in l
+            .model_warnings(&p, Some("animate"))
+            .into_iter()
+            .chain(start_warnings(&p, &y0, l.preset_name()))
+        {
             note!("warning: {w}");
         }
     }
@@ -740,7 +753,12 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
     }
     let physics = t_phys.elapsed();
     let links = p.links();
-    let from = l.preset_name().unwrap_or("custom scenario");
+    let from = match (l.preset_name(), l.rig()) {
+        (_, Some(r)) => r.source.clone(),
+        (Some(p), None) => p.to_string(),
+        (None, None) => "custom scenario".to_string(),
+    };
+    let from = from.as_str();
     let caption = if args.ensemble > 1 {
         format!(
             "{from}: {} pendulums, θ1 {spread:.0e} rad apart",

@@ -184,6 +184,11 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         .into());
     }
     let p = l.pendulum()?;
+    if !args.quiet {
+        for w in l.model_warnings(&p, Some("poincare")) {
+            note!("warning: {w}");
+        }
+    }
     let sec = section_of(args)?;
     let solver = l.integrator(1e-11)?;
     if args.max_crossings == Some(0) {
@@ -207,10 +212,12 @@ pub fn poincare(args: &PoincareArgs) -> anyhow::Result<()> {
         },
         solver,
     };
+    let mut model = json!({"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()});
+    crate::scenario::add_rig_json(&mut model, &p, l.rig());
     let mut meta = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": l.preset_name(),
-        "model": {"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients()},
+        "model": model,
         "section": {
             "coord": sec.coord.name(), "value": sec.value, "modulo_2pi": sec.modulo_2pi,
             "direction": format!("{:?}", sec.direction).to_lowercase(),

@@ -1,18 +1,28 @@
 //! The scenario: from a preset, a scenario file and the flags to a checked
 //! model (with its friction and drives), start and integrator. Every command
 //! goes through here. Flags override the file, which overrides the preset.
+//!
+//! A lab rig's parameter file (`--params FILE.yml`, or the scenario file's
+//! `[rig]`) is the model: it replaces the preset's, and it cannot be
+//! combined with model flags or `[model]` keys (which describe the model
+//! another way). Its friction (viscous `b`, Coulomb `cf · atan(100 v)`) is
+//! the bottom layer of the friction, under `[friction]` and the friction
+//! flags, which override it joint by joint; its torque limits are the
+//! drives' limits, under `[drive] torque_limit` and `--torque-limit`.
 
 use crate::args::{
     FrictionArgs, MethodArg, ModelArg, ModelArgs, ScenarioArgs, SolverArgs, StateArgs,
 };
 use crate::error::{usage, Num, UsageError};
 use dpend::models::{
-    preset, Drives, Friction, Joint, JointFriction, Link, ModelSpec, Pendulum, PivotMotion, Preset,
-    Start, Table, TorqueDrive, DEFAULT_G, PRESETS,
+    preset, Drives, Friction, FrictionLaw, Joint, JointFriction, Link, ModelSpec, Pendulum,
+    PivotMotion, Preset, RigParams, Start, Table, TorqueDrive, DEFAULT_G, PRESETS,
+    RIG_COULOMB_SHARPNESS, RIG_KEYS,
 };
 use dpend::ode::{dop853, Dopri5Options};
 use serde::Deserialize;
-use std::path::Path;
+use serde_json::{json, Value};
+use std::path::{Path, PathBuf};
 
 /// The scenario file (TOML).
 #[derive(Debug, Default, Deserialize)]
@@ -35,6 +45,80 @@ pub struct ScenarioFile {
     /// `[drive]`.
     #[serde(default)]
     pub drive: FileDrive,
+    /// `[rig]`: a lab rig's parameters (a parameter file and/or its keys).
+    pub rig: Option<FileRig>,
+    /// The folder `[rig] params` is relative to: the file's own (set by
+    /// [`read_scenario`]; the current folder for text).
+    #[serde(skip)]
+    pub dir: Option<PathBuf>,
+    /// The file's name in messages.
+    #[serde(skip)]
+    pub name: String,
+}
+
+/// `[rig]` of a scenario file: `params = "FILE.yml"` (relative to the
+/// scenario file's folder) and/or any of the parameter file's 17 keys,
+/// which override the file's values (without a file, `m1 m2 l1 l2 r1 r2 I1
+/// I2` are required and the others take the parameter file's defaults).
+#[derive(Debug, Default, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+#[allow(missing_docs)]
+pub struct FileRig {
+    pub params: Option<PathBuf>,
+    pub m1: Option<f64>,
+    pub m2: Option<f64>,
+    pub l1: Option<f64>,
+    pub l2: Option<f64>,
+    pub r1: Option<f64>,
+    pub r2: Option<f64>,
+    #[serde(rename = "I1")]
+    pub i1: Option<f64>,
+    #[serde(rename = "I2")]
+    pub i2: Option<f64>,
+    #[serde(rename = "Ir")]
+    pub ir: Option<f64>,
+    pub gr: Option<f64>,
+    pub b1: Option<f64>,
+    pub b2: Option<f64>,
+    pub cf1: Option<f64>,
+    pub cf2: Option<f64>,
+    pub tl1: Option<f64>,
+    pub tl2: Option<f64>,
+    pub g: Option<f64>,
+}
+
+impl FileRig {
+    /// The keys given, in [`RIG_KEYS`] order.
+    fn given(&self) -> [Option<f64>; 17] {
+        [
+            self.m1, self.m2, self.l1, self.l2, self.r1, self.r2, self.i1, self.i2, self.ir,
+            self.gr, self.b1, self.b2, self.cf1, self.cf2, self.tl1, self.tl2, self.g,
+        ]
+    }
+}
+
+/// A rig's parameters, as the layers resolved them, and where they came from.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Rig {
+    /// The parameters (checked).
+    pub params: RigParams,
+    /// Where they came from, in words (`--params FILE`, `scenario file
+    /// F, [rig]`).
+    pub source: String,
+}
+
+/// The largest parameter file read, bytes (a parameter file is 17 lines).
+pub const PARAMS_LIMIT: u64 = 1 << 20;
+
+/// Read and check a rig parameter file (YAML, `dpend_rig::parse_params`).
+///
+/// # Errors
+/// A [`UsageError`] naming the file, and the key and its line where one is
+/// at fault.
+pub fn read_params(path: &Path) -> Result<RigParams, UsageError> {
+    let text = read_limited(path, PARAMS_LIMIT, "parameter file")?;
+    dpend_rig::parse_params(&text, &path.display().to_string())
+        .map_err(|e| UsageError(e.to_string()))
 }
 
 /// `[model]` of a scenario file.
@@ -130,7 +214,9 @@ impl ScenarioFile {
 /// A [`UsageError`] naming the file and, for TOML errors, the line and field.
 pub fn read_scenario(path: &Path) -> Result<ScenarioFile, UsageError> {
     let text = read_limited(path, SCENARIO_LIMIT, "scenario file")?;
-    parse_scenario(&text, &path.display().to_string())
+    let mut file = parse_scenario(&text, &path.display().to_string())?;
+    file.dir = Some(path.parent().map(Path::to_path_buf).unwrap_or_default());
+    Ok(file)
 }
 
 /// Parse the text of a scenario file (`name` names it in errors).
@@ -138,7 +224,10 @@ pub fn read_scenario(path: &Path) -> Result<ScenarioFile, UsageError> {
 /// # Errors
 /// A [`UsageError`] naming the file and, for TOML errors, the line and field.
 pub fn parse_scenario(text: &str, name: &str) -> Result<ScenarioFile, UsageError> {
-    toml::from_str(text).map_err(|e| UsageError(format!("scenario file {name}: {e}")))
+    let mut file: ScenarioFile =
+        toml::from_str(text).map_err(|e| UsageError(format!("scenario file {name}: {e}")))?;
+    file.name = name.to_string();
+    Ok(file)
 }
 
 /// The largest scenario file read, bytes (1 MiB: a scenario is a page).
@@ -369,6 +458,10 @@ pub struct Sources<'a> {
     pub state: &'a StateArgs,
     /// Solver flags.
     pub solver: &'a SolverArgs,
+    /// `--params`.
+    pub params: &'a Option<PathBuf>,
+    /// A rig's parameters given as a value (as `--params`).
+    pub rig: &'a Option<RigParams>,
 }
 
 impl ScenarioArgs {
@@ -380,8 +473,134 @@ impl ScenarioArgs {
             model: &self.model,
             state: &self.state,
             solver,
+            params: &self.params,
+            rig: &self.rig,
         }
     }
+}
+
+/// The model keys `m` sets, as `prefix` spells them (`--` for flags).
+fn model_keys(m: &ModelArgs, prefix: &str, kind: &str) -> Vec<String> {
+    let mut keys = Vec::new();
+    if m.model.is_some() {
+        keys.push(format!("{prefix}{kind}"));
+    }
+    for (name, v) in [
+        ("m1", m.m1),
+        ("m2", m.m2),
+        ("l1", m.l1),
+        ("l2", m.l2),
+        ("g", m.g),
+        ("c1", m.c1),
+        ("c2", m.c2),
+        ("i1", m.i1),
+        ("i2", m.i2),
+    ] {
+        if v.is_some() {
+            keys.push(format!("{prefix}{name}"));
+        }
+    }
+    keys
+}
+
+/// `a`, `a and b`, `a, b and c`.
+fn and_list(items: &[String]) -> String {
+    match items {
+        [] => String::new(),
+        [a] => a.clone(),
+        [rest @ .., last] => format!("{} and {last}", rest.join(", ")),
+    }
+}
+
+/// The rig of the layers: `--params` (or a rig given as a value) over the
+/// file's `[rig]`, which is its `params` file under its own keys; and the
+/// check that nothing else describes the model.
+fn resolve_rig(
+    file: Option<&ScenarioFile>,
+    file_model: Option<&ModelArgs>,
+    src: &Sources<'_>,
+) -> Result<Option<Rig>, UsageError> {
+    let file_rig = match file.and_then(|f| f.rig.as_ref().map(|r| (f, r))) {
+        None => None,
+        Some((f, r)) => {
+            let base = match &r.params {
+                Some(path) => {
+                    let full = match &f.dir {
+                        Some(dir) if path.is_relative() => dir.join(path),
+                        _ => path.clone(),
+                    };
+                    Some(read_params(&full).map_err(|e| {
+                        UsageError(format!("scenario file {}, [rig] params: {e}", f.name))
+                    })?)
+                }
+                None => None,
+            };
+            let params = dpend_rig::params::complete(&r.given(), base.as_ref(), &f.name).map_err(
+                |e| match e {
+                    dpend_rig::RigError::Params { message, .. } => {
+                        UsageError(format!("scenario file {}: [rig] {message}", f.name))
+                    }
+                    other => UsageError(other.to_string()),
+                },
+            )?;
+            Some(Rig {
+                params,
+                source: match &r.params {
+                    Some(p) => format!("scenario file {}, [rig] params = {}", f.name, p.display()),
+                    None => format!("scenario file {}, [rig]", f.name),
+                },
+            })
+        }
+    };
+    let cli_rig = match (src.rig, src.params) {
+        (Some(r), _) => {
+            r.check().map_err(|e| UsageError(format!("`rig`: {e}")))?;
+            Some(Rig {
+                params: *r,
+                source: "the rig's parameters given".into(),
+            })
+        }
+        (None, Some(path)) => Some(Rig {
+            params: read_params(path)?,
+            source: format!("--params {}", path.display()),
+        }),
+        (None, None) => None,
+    };
+    let from_cli = cli_rig.is_some();
+    let Some(rig) = cli_rig.or(file_rig) else {
+        return Ok(None);
+    };
+    let what = if from_cli {
+        "`--params`".to_string()
+    } else {
+        format!(
+            "the scenario file {}'s [rig]",
+            file.map_or("", |f| f.name.as_str())
+        )
+    };
+    let flags = model_keys(src.model, "--", "model");
+    if !flags.is_empty() {
+        return usage(format!(
+            "{what} gives the model (the rig's parameter file is the model), so {} cannot be \
+             combined with it: change the value in the parameter file, or give it as a key of a \
+             scenario file's [rig] section (m1, m2, l1, l2, r1, r2, I1, I2, Ir, gr, g)",
+            and_list(&flags.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>())
+        ));
+    }
+    if let (Some(m), Some(f)) = (file_model, file) {
+        let keys = model_keys(m, "", "kind");
+        if !keys.is_empty() {
+            return usage(format!(
+                "{what} gives the model (the rig's parameter file is the model), so the scenario \
+                 file {}'s [model] {} {} cannot be combined with it: remove [model], or give the \
+                 values as [rig] keys (m1, m2, l1, l2, r1, r2, I1, I2, Ir, gr, g)",
+                f.name,
+                if keys.len() > 1 { "keys" } else { "key" },
+                and_list(&keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>())
+            ));
+        }
+    }
+    Ok(Some(rig))
 }
 
 /// The layers merged: preset, then file, then flags.
@@ -390,6 +609,8 @@ pub struct Layered {
     preset: Option<&'static Preset>,
     /// The file's `[friction]` and `[drive]`.
     file_forces: Option<(FileFriction, FileDrive)>,
+    /// The rig (`--params`, `[rig]`), if any: the model.
+    rig: Option<Rig>,
     /// True when `t_end` was set by the file or a flag (not only the preset).
     t_end_explicit: bool,
 }
@@ -430,6 +651,7 @@ pub fn layered_with(file: Option<ScenarioFile>, src: &Sources<'_>) -> Result<Lay
     let mut d = preset.map(Draft::from_preset).unwrap_or_default();
     // The file's sections, in the flags' shapes: one layering for both.
     let file_layer = file.as_ref().map(ScenarioFile::as_args);
+    let rig = resolve_rig(file.as_ref(), file_layer.as_ref().map(|(m, _, _)| m), src)?;
     let layers = file_layer
         .iter()
         .map(|(m, st, so)| (m, st, so, (1, "scenario file")))
@@ -448,6 +670,7 @@ pub fn layered_with(file: Option<ScenarioFile>, src: &Sources<'_>) -> Result<Lay
         d,
         preset,
         file_forces: file.map(|f| (f.friction, f.drive)),
+        rig,
         t_end_explicit,
     })
 }
@@ -458,11 +681,22 @@ impl Layered {
         self.preset.map(|p| p.name)
     }
 
-    /// The pendulum.
+    /// The rig (`--params`, `[rig]`), if the model is one.
+    pub fn rig(&self) -> Option<&Rig> {
+        self.rig.as_ref()
+    }
+
+    /// The pendulum: the rig's, or the one the model layers describe.
     ///
     /// # Errors
     /// A [`UsageError`] naming a bad parameter.
     pub fn pendulum(&self) -> Result<Pendulum, UsageError> {
+        if let Some(r) = &self.rig {
+            return r
+                .params
+                .pendulum()
+                .map_err(|e| UsageError(format!("{}: {e}", r.source)));
+        }
         let d = &self.d;
         let kind = d.kind.unwrap_or(ModelArg::PointMass);
         let m = d.m.map(|v| v.unwrap_or(1.0));
@@ -698,6 +932,18 @@ pub struct FileJoint {
     pub breakaway: Option<f64>,
 }
 
+/// The friction laws a scenario file names (`[friction] law`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FileLaw {
+    /// Exact stick–slip.
+    Exact,
+    /// `-kinetic · tanh(v / smooth_width)`.
+    Smooth,
+    /// `-kinetic · atan(sharpness · v)` (the lab rig's; sharpness 100 by default).
+    Atan,
+}
+
 /// `[friction]` of a scenario file.
 #[derive(Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -705,7 +951,55 @@ pub struct FileJoint {
 pub struct FileFriction {
     pub shoulder: Option<FileJoint>,
     pub elbow: Option<FileJoint>,
+    pub law: Option<FileLaw>,
     pub smooth_width: Option<f64>,
+    pub sharpness: Option<f64>,
+}
+
+impl FileFriction {
+    /// The law `[friction]` chooses, if any: `law`, or the law its
+    /// `smooth_width` or `sharpness` implies.
+    fn law(&self) -> Result<Option<FrictionLaw>, UsageError> {
+        let bad = |m: &str| usage(format!("[friction]: {m}"));
+        let law = match (self.law, self.smooth_width, self.sharpness) {
+            (None, None, None) => return Ok(None),
+            (_, Some(_), Some(_)) => return bad(
+                "`smooth_width` (the tanh law) and `sharpness` (the atan law) exclude each other",
+            ),
+            (Some(FileLaw::Exact), Some(_), _) | (Some(FileLaw::Exact), _, Some(_)) => {
+                return bad("law = \"exact\" takes neither `smooth_width` nor `sharpness`")
+            }
+            (Some(FileLaw::Exact), None, None) => FrictionLaw::Exact,
+            (Some(FileLaw::Smooth), None, _) => {
+                return bad(
+                    "law = \"smooth\" needs `smooth_width` (rad/s), the velocity scale of its tanh",
+                )
+            }
+            (Some(FileLaw::Atan), Some(_), _) => {
+                return bad(
+                    "`smooth_width` belongs to law = \"smooth\", `sharpness` to law = \"atan\"",
+                )
+            }
+            (Some(FileLaw::Smooth) | None, Some(w), None) => FrictionLaw::Smooth { width: w },
+            (Some(FileLaw::Atan) | None, None, k) => FrictionLaw::Atan {
+                sharpness: k.unwrap_or(RIG_COULOMB_SHARPNESS),
+            },
+        };
+        Ok(Some(law))
+    }
+}
+
+/// `law` applied to `f`, checked (`what` names where it came from).
+fn with_law(f: Friction, law: FrictionLaw, what: &str) -> Result<Friction, UsageError> {
+    match law {
+        FrictionLaw::Exact => Ok(Friction {
+            law: FrictionLaw::Exact,
+            ..f
+        }),
+        FrictionLaw::Smooth { width } => f.smooth(width),
+        FrictionLaw::Atan { sharpness } => f.atan(sharpness),
+    }
+    .map_err(|e| UsageError(format!("{what}: {e}")))
 }
 
 /// `[drive]` of a scenario file (the flags' spellings).
@@ -716,6 +1010,7 @@ pub struct FileDrive {
     pub shoulder: Option<String>,
     pub elbow: Option<String>,
     pub pivot: Option<String>,
+    pub torque_limit: Option<[f64; 2]>,
 }
 
 /// The joint friction and drives of a run: the model's non-conservative part.
@@ -817,19 +1112,57 @@ pub fn parse_pivot(spec: &str) -> Result<PivotMotion, UsageError> {
 }
 
 impl Layered {
-    /// The joint friction and drives from the preset, the scenario file and
-    /// the flags (in that order of precedence, lowest first); `None` when
-    /// there are none, i.e. the pendulum is the free, conservative one.
+    /// The joint friction and drives from the preset, the rig, the scenario
+    /// file and the flags (in that order of precedence, lowest first);
+    /// `None` when there are none, i.e. the pendulum is the free,
+    /// conservative one.
+    ///
+    /// The rig's friction (its law `atan(100 v)`) replaces the preset's;
+    /// `[friction]` joints and the friction flags override it joint by
+    /// joint, and a law they name (`law`, `--smooth-friction`,
+    /// `--atan-friction`) applies to both joints. The rig's torque limits
+    /// are the drives' limits unless `[drive] torque_limit` or
+    /// `--torque-limit` says otherwise; limits alone (without a drive) make
+    /// no forces.
     ///
     /// # Errors
     /// A [`UsageError`] naming the bad value.
     pub fn forces(&self, fa: &FrictionArgs) -> Result<Option<Forces>, UsageError> {
+        self.forces_with(fa, true)
+    }
+
+    /// [`Layered::forces`] without the rig's own friction (the rig's torque
+    /// limits stay): what the preset, the file and the flags add.
+    ///
+    /// # Errors
+    /// As [`Layered::forces`].
+    pub fn forces_besides_rig(&self, fa: &FrictionArgs) -> Result<Option<Forces>, UsageError> {
+        self.forces_with(fa, false)
+    }
+
+    /// [`Layered::forces`], with or without the rig's friction.
+    fn forces_with(
+        &self,
+        fa: &FrictionArgs,
+        rig_friction: bool,
+    ) -> Result<Option<Forces>, UsageError> {
         let preset = self.preset_name();
         let (mut friction, mut drives) = preset
             .and_then(dpend::hybrid::presets::forces)
             .unwrap_or_default();
         let mut any = preset.and_then(dpend::hybrid::presets::forces).is_some();
-        let mut smooth = None;
+        if let Some(r) = &self.rig {
+            drives.limits = r.params.torque_limits();
+            friction = if rig_friction {
+                r.params
+                    .friction()
+                    .map_err(|e| UsageError(format!("{}: {e}", r.source)))?
+            } else {
+                Friction::default()
+            };
+            any = friction.any() || drives.any();
+        }
+        let mut law = None;
         if let Some((ff, fd)) = &self.file_forces {
             for (j, fj) in [(Joint::Shoulder, ff.shoulder), (Joint::Elbow, ff.elbow)] {
                 if let Some(fj) = fj {
@@ -838,7 +1171,7 @@ impl Layered {
                     any = true;
                 }
             }
-            smooth = smooth.or(ff.smooth_width);
+            law = ff.law()?;
             for (j, spec) in [(Joint::Shoulder, &fd.shoulder), (Joint::Elbow, &fd.elbow)] {
                 if let Some(s) = spec {
                     drives.torque[j.index()] = parse_torque(j, s)?;
@@ -848,6 +1181,12 @@ impl Layered {
             if let Some(s) = &fd.pivot {
                 drives.pivot = parse_pivot(s)?;
                 any = true;
+            }
+            if let Some(tl) = fd.torque_limit {
+                drives.limits = tl;
+                drives
+                    .check_limits()
+                    .map_err(|e| UsageError(format!("[drive] torque_limit: {e}")))?;
             }
         }
         for (j, spec) in [
@@ -872,9 +1211,24 @@ impl Layered {
             drives.pivot = parse_pivot(s)?;
             any = true;
         }
-        smooth = fa.smooth_friction.or(smooth);
-        if let Some(w) = smooth {
-            friction = friction.smooth(w).map_err(|e| UsageError(e.to_string()))?;
+        if let Some(spec) = &fa.torque_limit {
+            let v = nums(spec, "--torque-limit", 2..=2)?;
+            drives.limits = [v[0], v[1]];
+            drives
+                .check_limits()
+                .map_err(|e| UsageError(format!("--torque-limit: {e}")))?;
+        }
+        let mut what = "[friction]";
+        if let Some(w) = fa.smooth_friction {
+            law = Some(FrictionLaw::Smooth { width: w });
+            what = "--smooth-friction";
+        }
+        if let Some(k) = fa.atan_friction {
+            law = Some(FrictionLaw::Atan { sharpness: k });
+            what = "--atan-friction";
+        }
+        if let Some(l) = law {
+            friction = with_law(friction, l, what)?;
             any = true;
         }
         if fa.sensors {
@@ -889,11 +1243,14 @@ impl Layered {
 
     /// For the analyses of the free pendulum: refuse a scenario whose preset
     /// or file adds joint friction or drives (which `command` would ignore).
+    /// A rig's own friction is not refused (a parameter file always has
+    /// friction coefficients): [`Layered::model_warnings`] says it is not
+    /// used.
     ///
     /// # Errors
     /// A [`UsageError`] saying where the forces come from.
     pub fn require_free(&self, command: &str) -> Result<(), UsageError> {
-        if self.forces(&FrictionArgs::default())?.is_some() {
+        if self.forces_with(&FrictionArgs::default(), false)?.is_some() {
             let from = match self.preset_name() {
                 Some(p) if dpend::hybrid::presets::forces(p).is_some() => {
                     format!("the preset `{p}`")
@@ -906,5 +1263,65 @@ impl Layered {
             ));
         }
         Ok(())
+    }
+
+    /// What to warn about the model, once, on stderr (unless `--quiet`):
+    /// what is unphysical about a rig's parameters
+    /// ([`Pendulum::warnings`]), and, for `analysis` (a command of the
+    /// free, conservative pendulum), that the rig's friction is not used.
+    pub fn model_warnings(&self, p: &Pendulum, analysis: Option<&str>) -> Vec<String> {
+        let mut w = p.warnings();
+        if let (Some(r), Some(cmd)) = (&self.rig, analysis) {
+            let rp = &r.params;
+            if [rp.b1, rp.b2, rp.cf1, rp.cf2].iter().any(|&v| v != 0.0) {
+                w.push(format!(
+                    "the rig's friction (b1 = {}, b2 = {} N m s/rad, cf1 = {}, cf2 = {} N m) is not \
+                     used: `dpend {cmd}` analyses the free, conservative pendulum (with the rig's \
+                     inertias and rotors); `dpend simulate` runs it with its friction",
+                    Num(rp.b1),
+                    Num(rp.b2),
+                    Num(rp.cf1),
+                    Num(rp.cf2)
+                ));
+            }
+        }
+        w
+    }
+}
+
+/// A number for JSON: `null` where it is not finite (a torque limit of
+/// `inf`, none).
+fn finite_or_null(v: f64) -> Value {
+    if v.is_finite() {
+        json!(v)
+    } else {
+        Value::Null
+    }
+}
+
+/// A rig's parameters as JSON, under the parameter file's key names
+/// (`null` for an infinite torque limit: none).
+pub fn rig_json(r: &RigParams) -> Value {
+    let mut m = serde_json::Map::new();
+    for (k, v) in RIG_KEYS.iter().zip(r.values()) {
+        m.insert((*k).to_string(), finite_or_null(v));
+    }
+    Value::Object(m)
+}
+
+/// What a JSON summary's `model` records beyond the links for a pendulum
+/// with motor rotors and for a rig: `rotors` (inertia, gear ratio), the
+/// constant `coupling` C of the mass matrix, and the rig's parameters
+/// (`rig`, with `rig_source`, where they came from). Nothing for the other
+/// models, whose summaries stay as they were.
+pub fn add_rig_json(model: &mut Value, p: &Pendulum, rig: Option<&Rig>) {
+    if p.kind() == dpend::models::ModelKind::Rig || p.coupling() != 0.0 {
+        let r = p.rotors();
+        model["rotors"] = json!({"inertia": r.inertia, "gear": r.gear});
+        model["coupling"] = json!(p.coupling());
+    }
+    if let Some(r) = rig {
+        model["rig"] = rig_json(&r.params);
+        model["rig_source"] = json!(r.source);
     }
 }

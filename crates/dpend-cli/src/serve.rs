@@ -25,21 +25,60 @@ pub struct ServeArgs {
     /// WebSocket (repeatable). Without it only the server's own page may.
     #[arg(long = "allow-origin", value_name = "ORIGIN")]
     pub allow_origin: Vec<dpend_server::Origin>,
+    /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the page offers its model (`rig`), conservative but for the page's damping b1, b2 (the rig's Coulomb friction is not used).
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: Option<std::path::PathBuf>,
 }
 
 impl ServeArgs {
-    /// The server's configuration from the flags (the limits are the defaults).
-    pub fn config(&self) -> dpend_server::ServerConfig {
-        dpend_server::ServerConfig {
-            allow_hosts: self.allow_host.clone(),
-            allow_origins: self.allow_origin.clone(),
-            ..dpend_server::ServerConfig::default()
-        }
+    /// The server's configuration from the flags (the limits are the
+    /// defaults), and what to warn about the rig.
+    ///
+    /// # Errors
+    /// A [`crate::error::UsageError`] for a bad parameter file.
+    pub fn config(
+        &self,
+    ) -> Result<(dpend_server::ServerConfig, Vec<String>), crate::error::UsageError> {
+        let (rig, warnings) = match &self.params {
+            None => (None, Vec::new()),
+            Some(path) => {
+                let params = crate::scenario::read_params(path)?;
+                let p = params.pendulum().map_err(|e| {
+                    crate::error::UsageError(format!("--params {}: {e}", path.display()))
+                })?;
+                let mut w = p.warnings();
+                if [params.b1, params.b2, params.cf1, params.cf2]
+                    .iter()
+                    .any(|&v| v != 0.0)
+                {
+                    w.push(format!(
+                        "the rig's friction (b1 = {}, b2 = {} N m s/rad, cf1 = {}, cf2 = {} N m) is \
+                         not used: the live view runs the rig conservative but for the page's \
+                         damping b1, b2",
+                        params.b1, params.b2, params.cf1, params.cf2
+                    ));
+                }
+                (Some(p), w)
+            }
+        };
+        Ok((
+            dpend_server::ServerConfig {
+                allow_hosts: self.allow_host.clone(),
+                allow_origins: self.allow_origin.clone(),
+                rig,
+                ..dpend_server::ServerConfig::default()
+            },
+            warnings,
+        ))
     }
 }
 
 /// Serve until Ctrl-C.
 pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
+    let (config, warnings) = args.config()?;
+    for w in warnings {
+        note!("warning: {w}");
+    }
     let rt = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()?;
@@ -63,7 +102,7 @@ pub fn serve(args: &ServeArgs) -> anyhow::Result<()> {
         );
         dpend_server::serve(
             listener,
-            dpend_server::AppState::with_config(args.config()),
+            dpend_server::AppState::with_config(config),
             dpend_server::ctrl_c(),
         )
         .await?;
@@ -99,7 +138,7 @@ mod tests {
             "http://box.lan:8080/",
         ])
         .expect("valid");
-        let c = a.config();
+        let (c, _) = a.config().expect("no rig");
         let hosts: Vec<String> = c.allow_hosts.iter().map(ToString::to_string).collect();
         assert_eq!(hosts, ["box.lan", "[::1]"]);
         assert_eq!(c.allow_origins[0].to_string(), "http://box.lan:8080");
@@ -107,6 +146,8 @@ mod tests {
         assert!(parse(&[])
             .expect("no flags")
             .config()
+            .expect("no rig")
+            .0
             .allow_hosts
             .is_empty());
     }

@@ -61,6 +61,8 @@ pub struct RunConfig {
     pub method: Method,
     /// Warnings to show the user.
     pub warnings: Vec<String>,
+    /// The rig the model came from (`--params`, `[rig]`), if any.
+    pub rig: Option<crate::scenario::Rig>,
 }
 
 /// Build the `simulate` configuration from the layers.
@@ -103,14 +105,21 @@ pub fn resolve_layers(
     }
     let forces = l.forces(friction)?;
     if forces.is_some() && !matches!(method, Method::Dopri5(_) | Method::Dop853(_)) {
+        let rig = match l.rig() {
+            Some(r) => format!(" (the rig's friction comes from {})", r.source),
+            None => String::new(),
+        };
         return usage(format!(
-            "joint friction and drives need an adaptive method (--method dopri5 or dop853), not {}",
+            "joint friction and drives need an adaptive method (--method dopri5 or dop853), not {}{rig}",
             method.name()
         ));
     }
+    let mut warnings = l.model_warnings(&pendulum, None);
+    warnings.extend(start_warnings(&pendulum, &y0, l.preset_name()));
     Ok(RunConfig {
         preset: l.preset_name(),
-        warnings: start_warnings(&pendulum, &y0, l.preset_name()),
+        rig: l.rig().cloned(),
+        warnings,
         omega0: l.initial_velocities(),
         pendulum,
         forces,
@@ -132,17 +141,19 @@ fn meta(cfg: &RunConfig) -> serde_json::Value {
         }),
         Method::Rk4(h) | Method::Gauss(h, _) => json!({"method": cfg.method.name(), "step": h}),
     };
+    let mut model = json!({
+        "kind": p.kind().name(), "g": p.g(),
+        "links": [
+            {"m": a.m, "l": a.l, "c": a.c, "i": a.i},
+            {"m": b.m, "l": b.l, "c": b.c, "i": b.i},
+        ],
+        "coefficients": {"J1": j1, "J2": j2, "K": k, "G1": g1, "G2": g2},
+    });
+    crate::scenario::add_rig_json(&mut model, p, cfg.rig.as_ref());
     let mut m = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "preset": cfg.preset,
-        "model": {
-            "kind": p.kind().name(), "g": p.g(),
-            "links": [
-                {"m": a.m, "l": a.l, "c": a.c, "i": a.i},
-                {"m": b.m, "l": b.l, "c": b.c, "i": b.i},
-            ],
-            "coefficients": {"J1": j1, "J2": j2, "K": k, "G1": g1, "G2": g2},
-        },
+        "model": model,
         "initial": {"theta1": cfg.y0[0], "theta2": cfg.y0[1], "p1": cfg.y0[2], "p2": cfg.y0[3]},
         "t_end": cfg.t_end, "dt": cfg.dt,
         "solver": solver,
@@ -151,6 +162,11 @@ fn meta(cfg: &RunConfig) -> serde_json::Value {
     if let Some(f) = &cfg.forces {
         m["friction"] = json!(format!("{:?}", f.friction));
         m["drives"] = json!(format!("{:?}", f.drives));
+        m["torque_limits"] = json!(f.drives.limits.map(|l| if l.is_finite() {
+            json!(l)
+        } else {
+            serde_json::Value::Null
+        }));
         m["modes"] = json!("1 slipping forward, -1 slipping backward, 0 stuck");
     }
     m

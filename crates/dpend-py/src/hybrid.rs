@@ -577,11 +577,13 @@ impl PyPivotMotion {
 /// All drives of a run: torques at the `shoulder` and the `elbow` (each a
 /// `dpend.TorqueDrive`, the CLI's spec string such as `"sine:8,0.05"`, or
 /// None) and the `pivot`'s motion (a `dpend.PivotMotion`, a spec such as
-/// `"vertical:0.02,50"`, or None: fixed).
+/// `"vertical:0.02,50"`, or None: fixed). `torque_limit` `(T1, T2)` (N m,
+/// > 0, `inf` for none; default none) clips each drive torque to ±T, as a
+/// motor saturates (a rig's `tl1`, `tl2`; the CLI's `--torque-limit`).
 ///
 /// Example:
 ///     >>> d = dpend.Drives(shoulder=dpend.TorqueDrive.sine(8.0, 0.05),
-///     ...                  pivot="vertical:0.02,50")
+///     ...                  pivot="vertical:0.02,50", torque_limit=(5.0, 5.0))
 #[pyclass(frozen, module = "dpend", name = "Drives", eq)]
 #[derive(Clone, PartialEq)]
 pub struct PyDrives {
@@ -589,15 +591,17 @@ pub struct PyDrives {
     pub inner: Drives,
 }
 
-#[pymethods]
 impl PyDrives {
-    #[new]
-    #[pyo3(signature = (shoulder=None, elbow=None, pivot=None))]
-    fn new(
+    /// The drives of `shoulder`, `elbow` and `pivot` as `Drives(...)` takes
+    /// them, without torque limits.
+    ///
+    /// # Errors
+    /// As `Drives(...)`.
+    pub fn build(
         shoulder: Option<&Bound<'_, PyAny>>,
         elbow: Option<&Bound<'_, PyAny>>,
         pivot: Option<&Bound<'_, PyAny>>,
-    ) -> PyResult<Self> {
+    ) -> PyResult<Drives> {
         let pivot = match pivot.filter(|o| !o.is_none()) {
             None => PivotMotion::Fixed,
             Some(o) => {
@@ -613,15 +617,39 @@ impl PyDrives {
                 }
             }
         };
-        Ok(Self {
-            inner: Drives {
-                torque: [
-                    torque_drive(Joint::Shoulder, shoulder)?,
-                    torque_drive(Joint::Elbow, elbow)?,
-                ],
-                pivot,
-            },
+        Ok(Drives {
+            torque: [
+                torque_drive(Joint::Shoulder, shoulder)?,
+                torque_drive(Joint::Elbow, elbow)?,
+            ],
+            pivot,
+            ..Drives::default()
         })
+    }
+}
+
+#[pymethods]
+impl PyDrives {
+    #[new]
+    #[pyo3(signature = (shoulder=None, elbow=None, pivot=None, *, torque_limit=None))]
+    fn new(
+        shoulder: Option<&Bound<'_, PyAny>>,
+        elbow: Option<&Bound<'_, PyAny>>,
+        pivot: Option<&Bound<'_, PyAny>>,
+        torque_limit: Option<(f64, f64)>,
+    ) -> PyResult<Self> {
+        let d = Self::build(shoulder, elbow, pivot)?;
+        let limits = torque_limit.map_or([f64::INFINITY; 2], |(a, b)| [a, b]);
+        Ok(Self {
+            inner: d
+                .with_limits(limits)
+                .map_err(|e| value_error(format!("`torque_limit`: {e}")))?,
+        })
+    }
+    /// The torque limits `(T1, T2)`, N m (`inf`: none).
+    #[getter]
+    fn torque_limit(&self) -> (f64, f64) {
+        (self.inner.limits[0], self.inner.limits[1])
     }
     /// The shoulder's torque drive.
     #[getter]
@@ -645,24 +673,34 @@ impl PyDrives {
         }
     }
     fn __repr__(&self) -> String {
+        let limits = if self.inner.limited() {
+            let [a, b] = self.inner.limits;
+            format!(", torque_limit=({}, {})", Num(a), Num(b))
+        } else {
+            String::new()
+        };
         format!(
-            "Drives(shoulder={}, elbow={}, pivot={})",
+            "Drives(shoulder={}, elbow={}, pivot={}{limits})",
             self.shoulder().__repr__(),
             self.elbow().__repr__(),
             self.pivot().__repr__()
         )
     }
     /// Pickling: rebuilt by the same constructor.
-    fn __reduce__<'py>(
-        slf: &Bound<'py, Self>,
-    ) -> PyResult<(
-        Bound<'py, PyAny>,
-        (PyTorqueDrive, PyTorqueDrive, PyPivotMotion),
-    )> {
+    fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let py = slf.py();
         let d = slf.get();
+        let kw = PyDict::new(py);
+        kw.set_item("torque_limit", d.torque_limit())?;
+        let partial = py
+            .import("functools")?
+            .getattr("partial")?
+            .call((slf.get_type(),), Some(&kw))?;
         Ok((
-            slf.get_type().into_any(),
-            (d.shoulder(), d.elbow(), d.pivot()),
+            partial,
+            (d.shoulder(), d.elbow(), d.pivot())
+                .into_pyobject(py)?
+                .into_any(),
         ))
     }
 }

@@ -11,6 +11,7 @@ mod error;
 mod hybrid;
 mod map;
 mod model;
+mod rig;
 mod run;
 mod scenario;
 mod simulate;
@@ -36,6 +37,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hybrid::simulate_friction, m)?)?;
     m.add_class::<scenario::PyScenario>()?;
     m.add_function(wrap_pyfunction!(scenario::load_scenario, m)?)?;
+    m.add_class::<rig::PyRigParams>()?;
+    m.add_function(wrap_pyfunction!(rig::load_params, m)?)?;
     analysis::register(m)?;
     m.add_function(wrap_pyfunction!(map::map, m)?)?;
     m.add_function(wrap_pyfunction!(map::npy_sha256, m)?)?;

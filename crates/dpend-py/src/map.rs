@@ -10,7 +10,7 @@ use crate::error::value_error;
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::ensemble::Param;
-use dpend::models::ModelKind;
+use dpend::models::{ModelKind, RigParams};
 use dpend::ode::interrupt;
 use dpend_cli::args::{
     DirectionArg, MethodArg, ModelArg, ModelArgs, ScenarioArgs, SolverArgs, StateArgs,
@@ -196,33 +196,42 @@ fn section_arg(obj: &Bound<'_, PyAny>) -> PyResult<String> {
 }
 
 /// The model flags of a `Pendulum`: the layers rebuild it bit for bit.
-fn model_of(p: &PyPendulum) -> PyResult<ModelArgs> {
-    let p = &p.inner;
+/// The CLI's model layers for a pendulum: its parameters as model flags,
+/// or for a rig its parameters as `--params` would give them (so the map's
+/// pendulum is bit for bit this one).
+fn model_of(pp: &PyPendulum) -> PyResult<(ModelArgs, Option<RigParams>)> {
+    let p = &pp.inner;
     if p.kind() == ModelKind::Rig {
-        return Err(value_error(
-            "`pendulum`: a rig pendulum (motor rotors, inertias about the joints) cannot be given \
-             to dpend.map yet; run `dpend map --params FILE.yml` for it"
-                .to_string(),
-        ));
+        return match pp.rig {
+            Some(r) => Ok((ModelArgs::default(), Some(r))),
+            None => Err(value_error(
+                "`pendulum`: a rig pendulum whose rig parameters are not known cannot be given to \
+                 dpend.map; build it with dpend.Pendulum.rig(...) or dpend.load_params(path)"
+                    .to_string(),
+            )),
+        };
     }
     let [a, b] = p.links();
     let rigid = matches!(p.kind(), ModelKind::Rigid | ModelKind::Rig);
-    Ok(ModelArgs {
-        model: Some(match p.kind() {
-            ModelKind::PointMass => ModelArg::PointMass,
-            ModelKind::Rods => ModelArg::Rods,
-            ModelKind::Rigid | ModelKind::Rig => ModelArg::Rigid,
-        }),
-        m1: Some(a.m),
-        m2: Some(b.m),
-        l1: Some(a.l),
-        l2: Some(b.l),
-        g: Some(p.g()),
-        c1: rigid.then_some(a.c),
-        c2: rigid.then_some(b.c),
-        i1: rigid.then_some(a.i),
-        i2: rigid.then_some(b.i),
-    })
+    Ok((
+        ModelArgs {
+            model: Some(match p.kind() {
+                ModelKind::PointMass => ModelArg::PointMass,
+                ModelKind::Rods => ModelArg::Rods,
+                ModelKind::Rigid | ModelKind::Rig => ModelArg::Rigid,
+            }),
+            m1: Some(a.m),
+            m2: Some(b.m),
+            l1: Some(a.l),
+            l2: Some(b.l),
+            g: Some(p.g()),
+            c1: rigid.then_some(a.c),
+            c2: rigid.then_some(b.c),
+            i1: rigid.then_some(a.i),
+            i2: rigid.then_some(b.i),
+        },
+        None,
+    ))
 }
 
 /// The checked plan of a `dpend.map` call, and its size held in memory.
@@ -366,6 +375,7 @@ pub fn map<'py>(
         Some(a) => axis(a, "y")?,
         None => default_axis("theta2"),
     };
+    let mut rig = None;
     let mut model_args = ModelArgs {
         model: model.map(model_arg).transpose()?,
         m1,
@@ -400,7 +410,7 @@ pub fn map<'py>(
                 given.join("`, `")
             )));
         }
-        model_args = model_of(&p)?;
+        (model_args, rig) = model_of(&p)?;
     }
     if (omega1.is_some() || omega2.is_some()) && (p1.is_some() || p2.is_some()) {
         return Err(value_error(
@@ -422,6 +432,8 @@ pub fn map<'py>(
         scenario: ScenarioArgs {
             preset,
             config,
+            params: None,
+            rig,
             model: model_args,
             state: StateArgs {
                 theta1,

@@ -28,6 +28,29 @@ use pyo3::types::PyDict;
 pub struct PyPendulum {
     /// The Rust model.
     pub inner: Pendulum,
+    /// The rig's parameters a rig pendulum was built from (friction 0, no
+    /// torque limits: the model alone), so that `dpend.map` and pickling
+    /// rebuild it bit for bit; None for the other models.
+    pub rig: Option<RigParams>,
+}
+
+/// A rig's model part: its parameters without friction or torque limits.
+pub fn rig_model(r: &RigParams) -> RigParams {
+    RigParams {
+        b1: 0.0,
+        b2: 0.0,
+        cf1: 0.0,
+        cf2: 0.0,
+        tl1: f64::INFINITY,
+        tl2: f64::INFINITY,
+        ..*r
+    }
+}
+
+impl From<Pendulum> for PyPendulum {
+    fn from(inner: Pendulum) -> Self {
+        Self { inner, rig: None }
+    }
 }
 
 fn to_canonical(p: &Pendulum, y: &[f64; 4], velocities: bool) -> PyResult<[f64; 4]> {
@@ -84,9 +107,9 @@ impl PyPendulum {
     #[staticmethod]
     #[pyo3(signature = (m1=1.0, m2=1.0, l1=1.0, l2=1.0, g=9.81))]
     fn point_masses(m1: f64, m2: f64, l1: f64, l2: f64, g: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: Pendulum::point_masses(m1, m2, l1, l2, g).map_err(model)?,
-        })
+        Ok(Pendulum::point_masses(m1, m2, l1, l2, g)
+            .map_err(model)?
+            .into())
     }
 
     /// Uniform rods of masses `m1`, `m2` (kg, > 0) and lengths `l1`, `l2`
@@ -97,9 +120,7 @@ impl PyPendulum {
     #[staticmethod]
     #[pyo3(signature = (m1=1.0, m2=1.0, l1=1.0, l2=1.0, g=9.81))]
     fn rods(m1: f64, m2: f64, l1: f64, l2: f64, g: f64) -> PyResult<Self> {
-        Ok(Self {
-            inner: Pendulum::rods(m1, m2, l1, l2, g).map_err(model)?,
-        })
+        Ok(Pendulum::rods(m1, m2, l1, l2, g).map_err(model)?.into())
     }
 
     /// A lab rig's parameters, named as in its parameter file (`docs/rig.md`):
@@ -110,8 +131,9 @@ impl PyPendulum {
     /// not be a physical rigid body: a negative inertia about a centre of mass
     /// is accepted with a `UserWarning` when the mass matrix stays positive
     /// definite at every angle. Friction and torque limits are not part of
-    /// the model: pass `dpend.Friction(..., atan_sharpness=100)` to
-    /// `simulate_friction`.
+    /// the model: pass `dpend.Friction(..., atan_sharpness=100)` and
+    /// `dpend.Drives(..., torque_limit=(tl1, tl2))` to `simulate_friction`,
+    /// or read a whole parameter file with `dpend.load_params(path)`.
     ///
     /// Example:
     ///     >>> p = dpend.Pendulum.rig(m1=0.64, m2=0.56, l1=0.2, l2=0.3, r1=0.2, r2=0.32,
@@ -133,7 +155,7 @@ impl PyPendulum {
         gr: f64,
         g: f64,
     ) -> PyResult<Self> {
-        let rig = RigParams {
+        let rig = rig_model(&RigParams {
             m1,
             m2,
             l1,
@@ -146,10 +168,13 @@ impl PyPendulum {
             gr,
             g,
             ..RigParams::dfki_c0()
-        };
+        });
         let inner = rig.pendulum().map_err(model)?;
         warn_unphysical(py, &inner)?;
-        Ok(Self { inner })
+        Ok(Self {
+            inner,
+            rig: Some(rig),
+        })
     }
 
     /// General rigid links: masses `m1`, `m2` (kg, > 0), joint-to-joint
@@ -185,12 +210,10 @@ impl PyPendulum {
             c: c2.unwrap_or(l2),
             i: i2,
         };
-        Ok(Self {
-            inner: Pendulum::rigid(a, b, g).map_err(model)?,
-        })
+        Ok(Pendulum::rigid(a, b, g).map_err(model)?.into())
     }
 
-    /// `"point-mass"`, `"rods"` or `"rigid"`.
+    /// `"point-mass"`, `"rods"`, `"rigid"` or `"rig"`.
     #[getter]
     fn kind(&self) -> &'static str {
         self.inner.kind().name()
@@ -379,7 +402,7 @@ impl PyPendulum {
                 a.m, b.m, a.l, b.l, a.c, b.c, a.i, b.i
             ),
             ModelKind::Rig => {
-                let r = rig_of(&self.inner);
+                let r = self.rig.unwrap_or_else(|| rig_of(&self.inner));
                 format!(
                     "Pendulum.rig(m1={}, m2={}, l1={}, l2={}, r1={}, r2={}, I1={}, I2={}, Ir={}, \
                      gr={}, g={g})",
@@ -411,7 +434,7 @@ impl PyPendulum {
                     .into_any(),
             ),
             ModelKind::Rig => {
-                let r = rig_of(&p);
+                let r = slf.get().rig.unwrap_or_else(|| rig_of(&p));
                 (
                     "rig",
                     (
@@ -482,7 +505,7 @@ pub fn preset(name: &str) -> PyResult<PyPreset> {
     Ok(PyPreset {
         name: p.name,
         summary: p.summary,
-        pendulum: PyPendulum { inner: pendulum },
+        pendulum: pendulum.into(),
         y0: v,
         y0_canonical: y,
         t_end: p.t_end,

@@ -7,7 +7,8 @@ use crate::error::value_error;
 use crate::hybrid::{
     friction_run, hybrid_model, ode_result, options, FrictionRun, PyDrives, PyFriction,
 };
-use crate::model::PyPendulum;
+use crate::model::{rig_model, PyPendulum};
+use crate::rig::PyRigParams;
 use crate::simulate::Method as PyMethod;
 use dpend::hybrid::HybridPendulum;
 use dpend::ode::{Num, Output};
@@ -43,6 +44,8 @@ fn resolve_text(text: &str, name: &str, preset: Option<String>) -> Result<RunCon
             model: &model,
             state: &state,
             solver: &solver,
+            params: &None,
+            rig: &None,
         },
     )?;
     dpend_cli::simulate::resolve_layers(&l, &FrictionArgs::default())
@@ -168,7 +171,17 @@ impl PyScenario {
     fn pendulum(&self) -> PyPendulum {
         PyPendulum {
             inner: self.cfg.pendulum,
+            rig: self.cfg.rig.as_ref().map(|r| rig_model(&r.params)),
         }
+    }
+    /// The lab rig's parameters the model comes from (the file's `[rig]`),
+    /// or None.
+    #[getter]
+    fn rig(&self) -> Option<PyRigParams> {
+        self.cfg
+            .rig
+            .as_ref()
+            .map(|r| PyRigParams { inner: r.params })
     }
     /// The start (θ1, θ2, ω1, ω2), rad and rad/s (the velocities as the
     /// file gives them, or from its momenta).

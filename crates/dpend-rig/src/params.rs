@@ -156,6 +156,63 @@ pub fn parse_params(text: &str, file: &str) -> Result<RigParams, RigError> {
     Ok(params)
 }
 
+/// A parameter set from values given key by key (in [`RIG_KEYS`] order,
+/// `None` where a key is not given) over `base`: a given key overrides the
+/// base's value, a missing one keeps it; without a base the keys of
+/// [`REQUIRED`] must be given and the others take a parameter file's
+/// defaults. `source` names where the values come from in errors (a
+/// scenario file's `[rig]`, say).
+///
+/// ```
+/// use dpend_models::RigParams;
+/// let mut given = [None; 17];
+/// given[8] = Some(0.0); // Ir: no rotors
+/// let p = dpend_rig::params::complete(&given, Some(&RigParams::dfki_c0()), "[rig]")?;
+/// assert_eq!((p.ir, p.m1), (0.0, RigParams::dfki_c0().m1));
+/// assert!(dpend_rig::params::complete(&given, None, "[rig]").is_err()); // m1 ... I2 missing
+/// # Ok::<(), dpend_rig::RigError>(())
+/// ```
+///
+/// # Errors
+/// [`RigError::Params`] naming `source` and the keys: required keys missing
+/// without a base, or a set [`RigParams::check`] refuses.
+pub fn complete(
+    given: &[Option<f64>; 17],
+    base: Option<&RigParams>,
+    source: &str,
+) -> Result<RigParams, RigError> {
+    let err = |message: String| RigError::Params {
+        file: source.to_string(),
+        message,
+    };
+    if base.is_none() {
+        let missing: Vec<&str> = RIG_KEYS
+            .iter()
+            .zip(given)
+            .filter(|(k, v)| v.is_none() && REQUIRED.contains(k))
+            .map(|(k, _)| *k)
+            .collect();
+        if !missing.is_empty() {
+            return Err(err(format!(
+                "lacks the key{} {} (required without a parameter file: {})",
+                if missing.len() > 1 { "s" } else { "" },
+                missing.join(", "),
+                REQUIRED.join(", ")
+            )));
+        }
+    }
+    let base_values = base.map(RigParams::values);
+    let mut v = [0.0; 17];
+    for (i, key) in RIG_KEYS.iter().enumerate() {
+        v[i] = given[i]
+            .or(base_values.map(|b| b[i]))
+            .unwrap_or_else(|| default_of(key));
+    }
+    let params = RigParams::from_values(v);
+    params.check().map_err(|e| err(e.to_string()))?;
+    Ok(params)
+}
+
 fn describe(v: &Yaml) -> String {
     match v {
         Yaml::String(s) => format!("the text {s:?}"),

@@ -36,7 +36,7 @@
   const round = (x, d) => Number(x.toFixed(d));
   function writeForm(s) {
     const f = form.elements;
-    if (s.model === "point-mass" || s.model === "rods") f.model.value = s.model;
+    if (s.model === "point-mass" || s.model === "rods" || s.model === "rig") f.model.value = s.model;
     for (const k of ["m1", "m2", "l1", "l2", "g", "b1", "b2", "omega1", "omega2", "spread", "n"]) if (k in s) f[k].value = s[k];
     if ("theta1" in s) f.theta1.value = round(s.theta1 / DEG, 4);
     if ("theta2" in s) f.theta2.value = round(s.theta2 / DEG, 4);
@@ -94,6 +94,8 @@
       if (m.type === "frame") onFrame(m);
       else if (m.type === "state") {
         S.scenario = m.scenario;
+        // The rig's masses, lengths and g are the server's: show them.
+        if (m.scenario.model === "rig") writeForm({ m1: m.scenario.m1, m2: m.scenario.m2, l1: m.scenario.l1, l2: m.scenario.l2, g: m.scenario.g });
         S.running = m.running;
         playBtn.textContent = m.running ? "Pause" : "Play";
         status(m.running ? "running" : "paused");

@@ -167,6 +167,8 @@ pub struct ServerConfig {
     /// Origins whose pages may open the WebSocket besides the server's own
     /// page (`dpend serve --allow-origin`).
     pub allow_origins: Vec<Origin>,
+    /// A lab rig (`dpend serve --params FILE.yml`): the page's model `rig`.
+    pub rig: Option<dpend::models::Pendulum>,
 }
 
 impl From<Limits> for ServerConfig {
@@ -256,6 +258,24 @@ impl AppState {
     }
 }
 
+/// The page of a server with a rig: the model `rig` offered and selected.
+fn index_with_rig() -> Response {
+    let page = INDEX_HTML.replace(RIG_OPTION_OFF, RIG_OPTION_ON);
+    (
+        [
+            (header::CONTENT_TYPE, "text/html; charset=utf-8"),
+            (header::CACHE_CONTROL, "no-cache"),
+        ],
+        page,
+    )
+        .into_response()
+}
+
+/// The page's option for the model `rig`, as the page has it (hidden) and
+/// as a server with a rig serves it (selected).
+const RIG_OPTION_OFF: &str = r#"<option value="rig" hidden disabled>"#;
+const RIG_OPTION_ON: &str = r#"<option value="rig" selected>"#;
+
 /// An HTTP error.
 #[derive(Debug, thiserror::Error)]
 pub enum ApiError {
@@ -322,7 +342,13 @@ pub fn app(state: AppState) -> Router {
     Router::new()
         .route(
             "/",
-            get(|| async { asset("text/html; charset=utf-8", INDEX_HTML) }),
+            get(|State(state): State<AppState>| async move {
+                match state.config.rig {
+                    // The page's model `rig`, offered and chosen.
+                    Some(_) => index_with_rig().into_response(),
+                    None => asset("text/html; charset=utf-8", INDEX_HTML),
+                }
+            }),
         )
         .route(
             "/app.js",
@@ -427,6 +453,7 @@ struct Client {
     sim: Option<Box<Sim>>,
     start: Option<protocol::Scenario>,
     running: bool,
+    rig: Option<dpend::models::Pendulum>,
 }
 
 impl Client {
@@ -442,14 +469,14 @@ impl Client {
     /// Act on one decoded command; what to send back.
     fn handle(&mut self, msg: ClientMsg) -> Vec<ServerMsg> {
         let result: Result<bool, Refusal> = match msg {
-            ClientMsg::Start(s) => Sim::new(s).map(|sim| {
+            ClientMsg::Start(s) => Sim::with_rig(s, self.rig).map(|sim| {
                 self.sim = Some(Box::new(sim));
                 self.start = Some(s);
                 self.running = true;
                 true
             }),
             ClientMsg::Reset {} => match self.start {
-                Some(s) => Sim::new(s).map(|sim| {
+                Some(s) => Sim::with_rig(s, self.rig).map(|sim| {
                     self.sim = Some(Box::new(sim));
                     true
                 }),
@@ -571,6 +598,7 @@ async fn client(mut socket: WebSocket, state: AppState) {
         sim: None,
         start: None,
         running: false,
+        rig: state.config.rig,
     };
     let mut period = frame_period(None);
     let mut ticker = tokio::time::interval(period);
@@ -812,6 +840,7 @@ mod tests {
             sim: None,
             start: None,
             running: false,
+            rig: None,
         };
         let mut handle =
             |text: &str| match protocol::decode(Incoming::Text(text.as_bytes()), 16 * 1024) {

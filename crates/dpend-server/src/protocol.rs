@@ -24,6 +24,13 @@ pub enum Model {
     PointMass,
     /// Uniform rods (the compound pendulum).
     Rods,
+    /// The lab rig the server was started with (`dpend serve --params
+    /// FILE.yml`): its masses, lengths, inertias about the joints, motor
+    /// rotors and gravity. The scenario's `m1`, `m2`, `l1`, `l2`, `g` are then
+    /// the rig's (the `state` message shows them; values sent are ignored);
+    /// `b1`, `b2` still add viscous damping. A server without a rig refuses
+    /// it.
+    Rig,
 }
 
 /// A scenario: the pendulum, its start, how many copies and how fast.
@@ -33,7 +40,7 @@ pub enum Model {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Scenario {
-    /// `point-mass` or `rods` (`point-mass`).
+    /// `point-mass`, `rods` or `rig` (`point-mass`).
     pub model: Model,
     /// Mass of link 1, kg (1).
     pub m1: f64,

@@ -33,6 +33,8 @@ struct Orbit {
 /// A run.
 pub struct Sim {
     scenario: Scenario,
+    /// The server's rig (`dpend serve --params`), for the model `rig`.
+    rig: Option<Pendulum>,
     sys: System,
     orbits: Vec<Orbit>,
     t: f64,
@@ -43,17 +45,38 @@ fn model_error(e: impl std::fmt::Display) -> Refusal {
     Refusal::new(ErrorCode::Invalid, e.to_string())
 }
 
-/// The pendulum of a scenario.
+/// The pendulum of a scenario (`rig`: the server's, for the model `rig`).
 ///
 /// # Errors
-/// An [`ErrorCode::Invalid`] refusal when the model rejects a value.
-pub fn system(s: &Scenario) -> Result<System, Refusal> {
+/// An [`ErrorCode::Invalid`] refusal when the model rejects a value, or for
+/// the model `rig` on a server without one.
+pub fn system(s: &Scenario, rig: Option<&Pendulum>) -> Result<System, Refusal> {
     let p = match s.model {
         Model::PointMass => Pendulum::point_masses(s.m1, s.m2, s.l1, s.l2, s.g),
         Model::Rods => Pendulum::rods(s.m1, s.m2, s.l1, s.l2, s.g),
+        Model::Rig => rig.copied().ok_or_else(no_rig),
     }
     .map_err(model_error)?;
     Ok(p.with_forces(ViscousDamping::new(s.b1, s.b2).map_err(model_error)?))
+}
+
+fn no_rig() -> dpend::models::ModelError {
+    dpend::models::ModelError::InvalidParameter {
+        field: "model",
+        value: f64::NAN,
+        allowed: "`rig` needs a server started with a rig's parameter file: \
+                  dpend serve --params FILE.yml",
+    }
+}
+
+/// `s` with the rig's masses, lengths and gravity where its model is `rig`
+/// (what the page shows and draws).
+fn with_rig_values(mut s: Scenario, rig: Option<&Pendulum>) -> Scenario {
+    if let (Model::Rig, Some(p)) = (s.model, rig) {
+        let [a, b] = p.links();
+        (s.m1, s.m2, s.l1, s.l2, s.g) = (a.m, b.m, a.l, b.l, p.g());
+    }
+    s
 }
 
 fn stepper(sys: System, t: f64, y: [f64; 4]) -> Result<Dop853<System, 4>, Refusal> {
@@ -77,8 +100,18 @@ impl Sim {
     /// # Errors
     /// The first value out of range.
     pub fn new(scenario: Scenario) -> Result<Self, Refusal> {
+        Self::with_rig(scenario, None)
+    }
+
+    /// [`Sim::new`] on a server with the rig `rig` (`dpend serve
+    /// --params`), the model `rig` of a scenario.
+    ///
+    /// # Errors
+    /// As [`Sim::new`]; the model `rig` without one.
+    pub fn with_rig(scenario: Scenario, rig: Option<Pendulum>) -> Result<Self, Refusal> {
         scenario.validate()?;
-        let sys = system(&scenario)?;
+        let scenario = with_rig_values(scenario, rig.as_ref());
+        let sys = system(&scenario, rig.as_ref())?;
         let orbits = (0..scenario.n)
             .map(|i| {
                 let v = [
@@ -96,6 +129,7 @@ impl Sim {
             .collect::<Result<_, _>>()?;
         Ok(Self {
             scenario,
+            rig,
             sys,
             orbits,
             t: 0.0,
@@ -121,8 +155,9 @@ impl Sim {
     pub fn set(&mut self, params: &SetParams) -> Result<(), Refusal> {
         let next = params.apply(self.scenario);
         next.validate()?;
+        let next = with_rig_values(next, self.rig.as_ref());
         if params.changes_physics() {
-            let sys = system(&next)?;
+            let sys = system(&next, self.rig.as_ref())?;
             let orbits = self
                 .orbits
                 .iter()
@@ -239,6 +274,39 @@ mod tests {
         }
         assert!((sim.t() - 10.0).abs() < 1e-9);
         assert!(crossings > 0);
+    }
+
+    #[test]
+    fn the_rig_model_is_the_servers_rig() {
+        let rig = dpend::models::RigParams::dfki_c0().pendulum().expect("rig");
+        let s = Scenario {
+            model: Model::Rig,
+            theta1: 0.3,
+            theta2: 0.2,
+            ..Scenario::default()
+        };
+        let e = Sim::new(s).err().expect("no rig on this server");
+        assert_eq!(e.code, ErrorCode::Invalid);
+        assert!(e.message.contains("--params"), "{}", e.message);
+        let mut sim = Sim::with_rig(s, Some(rig)).expect("valid");
+        // The scenario shows the rig's values; the energy is the rig's.
+        assert_eq!((sim.scenario().l1, sim.scenario().l2), (0.2, 0.3));
+        let y = rig
+            .canonical_from_velocities([0.3, 0.2, 0.0, 0.0])
+            .expect("y");
+        let e0 = rig.energy(&y).total;
+        assert!((sim.frame().energy[0] - e0).abs() < 1e-12);
+        for _ in 0..60 {
+            let f = sim.advance().expect("steps");
+            assert!((f.energy[0] - e0).abs() < 1e-8, "{} vs {e0}", f.energy[0]);
+        }
+        // A change of mass leaves the rig as it is.
+        sim.set(&SetParams {
+            m1: Some(5.0),
+            ..SetParams::default()
+        })
+        .expect("valid");
+        assert_eq!(sim.scenario().m1, rig.links()[0].m);
     }
 
     #[test]

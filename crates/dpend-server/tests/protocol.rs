@@ -97,6 +97,75 @@ async fn pages_are_served_without_a_socket() {
     assert_eq!(r.status(), StatusCode::NOT_FOUND);
 }
 
+/// A server with a rig (`dpend serve --params`) offers the model `rig` on
+/// its page and runs it: the state shows the rig's lengths, the bobs move on
+/// the rig's circles, its energy is conserved. Without a rig, the page hides
+/// the option and the model is refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_server_with_a_rig_runs_it() {
+    let rig = dpend::models::RigParams::dfki_c0().pendulum().expect("rig");
+    let config = dpend_server::ServerConfig {
+        rig: Some(rig),
+        ..dpend_server::ServerConfig::default()
+    };
+    for (state, offered) in [
+        (AppState::with_config(config.clone()), true),
+        (AppState::default(), false),
+    ] {
+        let r = app(state)
+            .oneshot(Request::get("/").body(Body::empty()).expect("request"))
+            .await
+            .expect("response");
+        let body = r.into_body().collect().await.expect("body").to_bytes();
+        let html = String::from_utf8_lossy(&body);
+        assert_eq!(html.contains(r#"<option value="rig" selected>"#), offered);
+        assert_eq!(
+            html.contains(r#"<option value="rig" hidden disabled>"#),
+            !offered
+        );
+    }
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    tokio::spawn(serve(listener, AppState::with_config(config), async move {
+        let _ = rx.await;
+    }));
+    let mut ws = connect(&format!("ws://{addr}/ws")).await;
+    send(
+        &mut ws,
+        json!({"type":"start","model":"rig","theta1":0.5,"theta2":1.0,"m1":7.0}),
+    )
+    .await;
+    let st = next_of(&mut ws, "state").await;
+    assert_eq!(st["scenario"]["model"], "rig");
+    assert_eq!(st["scenario"]["l1"], 0.2);
+    assert_eq!(st["scenario"]["m1"], rig.links()[0].m);
+    let f0 = next_of(&mut ws, "frame").await;
+    let e0 = f0["energy"][0].as_f64().expect("energy");
+    let y = rig
+        .canonical_from_velocities([0.5, 1.0, 0.0, 0.0])
+        .expect("y");
+    assert!((e0 - rig.energy(&y).total).abs() < 1e-3, "{e0}");
+    for _ in 0..30 {
+        let f = next_of(&mut ws, "frame").await;
+        let e = f["energy"][0].as_f64().expect("energy");
+        assert!((e - e0).abs() < 1e-7, "{e} vs {e0}");
+        let b: Vec<f64> = serde_json::from_value(f["bobs"].clone()).expect("bobs");
+        assert!((b[0].hypot(b[1]) - 0.2).abs() < 1e-3);
+    }
+    drop(tx);
+    let (url, _stop) = server(Limits::default()).await;
+    let mut ws = connect(&url).await;
+    send(&mut ws, json!({"type":"start","model":"rig"})).await;
+    let e = next_of(&mut ws, "error").await;
+    assert!(
+        e["message"].as_str().expect("message").contains("--params"),
+        "{e}"
+    );
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn frames_stream_and_energy_is_conserved() {
     let (url, _stop) = server(Limits::default()).await;
