@@ -258,7 +258,8 @@ fn linearize_params_gives_a_from_the_rigs_mass_matrix() {
         .get_output()
         .clone();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert_eq!(err.matches("friction").count(), 1, "{err}");
+    assert_eq!(err.matches("warning:").count(), 2, "{err}");
+    assert_eq!(err.matches("is not used").count(), 1, "{err}");
     assert_eq!(err.matches("negative").count(), 1, "{err}");
     assert!(String::from_utf8_lossy(&out.stdout).contains("rotors: inertia"));
 }
