@@ -114,7 +114,10 @@ Args:
     y: the row axis, as `x`. Default ("theta2", -3.14, 3.14, 512).
 
 Keyword options (the CLI's flags; all optional):
-    pendulum: a dpend.Pendulum, or the model by parameters:
+    pendulum: a dpend.Pendulum (a rig's too: dpend.Pendulum.rig(...) or
+        dpend.load_params(path).pendulum, as `dpend map --params FILE`
+        without the rig's friction, which a map does not use), or the
+        model by parameters:
     model: "point-mass" (default), "rods" or "rigid"; m1, m2 (kg, > 0,
         default 1), l1, l2 (m, > 0, default 1), g (m/s², >= 0, default
         9.81), c1, c2, i1, i2 (rigid links: centres of mass, m, and

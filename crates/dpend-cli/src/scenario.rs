@@ -520,7 +520,9 @@ fn resolve_rig(
     file_model: Option<&ModelArgs>,
     src: &Sources<'_>,
 ) -> Result<Option<Rig>, UsageError> {
-    let file_rig = match file.and_then(|f| f.rig.as_ref().map(|r| (f, r))) {
+    // An empty [rig] (no file, no key) is no rig.
+    let given = |r: &FileRig| r.params.is_some() || r.given().iter().any(Option::is_some);
+    let file_rig = match file.and_then(|f| f.rig.as_ref().filter(|r| given(r)).map(|r| (f, r))) {
         None => None,
         Some((f, r)) => {
             let base = match &r.params {

@@ -96,7 +96,16 @@ fn simulate_params_is_the_librarys_run_of_the_rig() {
     let rig = RigParams::dfki_c0();
     assert_eq!(dpend_rig::read_params(Path::new(&dfki())).unwrap(), rig);
     let start = ["--theta1", "0.5", "--theta2", "1.2", "--omega1", "0.3"];
-    let base = ["simulate", "--params", &dfki(), "--t-end", "2", "--dt", "0.05", "-q"];
+    let base = [
+        "simulate",
+        "--params",
+        &dfki(),
+        "--t-end",
+        "2",
+        "--dt",
+        "0.05",
+        "-q",
+    ];
     let out = stdout(&[&base[..], &start[..]].concat());
     let want = library_run(
         rig.friction().unwrap(),
@@ -134,7 +143,12 @@ fn simulate_params_is_the_librarys_run_of_the_rig() {
         &[
             &base[..],
             &start[..],
-            &["--shoulder-torque", "sine:12,1", "--torque-limit", "inf,inf"],
+            &[
+                "--shoulder-torque",
+                "sine:12,1",
+                "--torque-limit",
+                "inf,inf",
+            ],
             &["--elbow-friction", "0,0,0"],
         ]
         .concat(),
@@ -159,8 +173,18 @@ fn simulate_params_is_the_librarys_run_of_the_rig() {
 #[test]
 fn the_json_summary_records_the_rig() {
     let out = stdout(&[
-        "simulate", "--params", &dfki(), "--theta1", "0.3", "--theta2", "0", "--t-end", "0.1",
-        "--format", "json", "-q",
+        "simulate",
+        "--params",
+        &dfki(),
+        "--theta1",
+        "0.3",
+        "--theta2",
+        "0",
+        "--t-end",
+        "0.1",
+        "--format",
+        "json",
+        "-q",
     ]);
     let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     let m = &v["meta"]["model"];
@@ -172,7 +196,10 @@ fn the_json_summary_records_the_rig() {
     assert_eq!(m["coupling"], p.coupling());
     assert!(v["meta"]["friction"].as_str().unwrap().contains("Atan"));
     assert_eq!(v["meta"]["torque_limits"], serde_json::json!([10.0, 10.0]));
-    assert!(m["rig_source"].as_str().unwrap().contains("model_parameters.yml"));
+    assert!(m["rig_source"]
+        .as_str()
+        .unwrap()
+        .contains("model_parameters.yml"));
 }
 
 /// A rig without friction is the free pendulum: `simulate` takes the
@@ -234,7 +261,13 @@ fn linearize_params_gives_a_from_the_rigs_mass_matrix() {
         ("absolute", m_abs, [[g1, 0.0], [0.0, g2]]),
     ] {
         let out = stdout(&[
-            "linearize", "--params", &dfki(), "--format", "json", "--coordinates", coords,
+            "linearize",
+            "--params",
+            &dfki(),
+            "--format",
+            "json",
+            "--coordinates",
+            coords,
         ]);
         let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
         let a: Vec<Vec<f64>> = serde_json::from_value(v["A"].clone()).unwrap();
@@ -243,7 +276,11 @@ fn linearize_params_gives_a_from_the_rigs_mass_matrix() {
             for j in 0..2 {
                 let w = -want[i][j];
                 let got = a[2 + i][j];
-                assert!((got - w).abs() < 1e-12 * w.abs().max(1.0), "{coords} A[{}][{j}] = {got}, want {w}", 2 + i);
+                assert!(
+                    (got - w).abs() < 1e-12 * w.abs().max(1.0),
+                    "{coords} A[{}][{j}] = {got}, want {w}",
+                    2 + i
+                );
                 assert_eq!(a[i][2 + j], if i == j { 1.0 } else { 0.0 });
             }
         }
@@ -288,9 +325,22 @@ fn scenario_rig_sections_layer_like_params() {
             .clone()
     };
     let by_flag = run(&[
-        "--params", &dfki(), "--theta1", "0.4", "--theta2", "-0.2", "--t-end", "1", "--dt", "0.1",
+        "--params",
+        &dfki(),
+        "--theta1",
+        "0.4",
+        "--theta2",
+        "-0.2",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.1",
     ]);
-    let f = write(d, "sub/a.toml", &format!("[rig]\nparams = \"rig.yml\"\n{start}"));
+    let f = write(
+        d,
+        "sub/a.toml",
+        &format!("[rig]\nparams = \"rig.yml\"\n{start}"),
+    );
     assert_eq!(run(&["--config", &f]), by_flag);
     // Every key inline: the same rig.
     let r = RigParams::dfki_c0();
@@ -301,12 +351,19 @@ fn scenario_rig_sections_layer_like_params() {
     let f = write(d, "b.toml", &format!("[rig]\n{keys}{start}"));
     assert_eq!(run(&["--config", &f]), by_flag);
     // An inline key over the file: Ir = 0 is the file with Ir = 0.
-    let f = write(d, "sub/c.toml", &format!("[rig]\nparams = \"rig.yml\"\nIr = 0.0\n{start}"));
+    let f = write(
+        d,
+        "sub/c.toml",
+        &format!("[rig]\nparams = \"rig.yml\"\nIr = 0.0\n{start}"),
+    );
     let text = std::fs::read_to_string(dfki()).unwrap();
-    let no_rotor = write(d, "norotor.yml", &text.replace("Ir: 9.937281205437459e-05", "Ir: 0"));
+    let no_rotor = write(
+        d,
+        "norotor.yml",
+        &text.replace("Ir: 9.937281205437459e-05", "Ir: 0"),
+    );
     let want = run(&[
-        "--params", &no_rotor, "--theta1", "0.4", "--theta2", "-0.2", "--t-end", "1", "--dt",
-        "0.1",
+        "--params", &no_rotor, "--theta1", "0.4", "--theta2", "-0.2", "--t-end", "1", "--dt", "0.1",
     ]);
     assert_eq!(run(&["--config", &f]), want);
     assert_ne!(want, by_flag);
@@ -324,7 +381,9 @@ fn conflicts_and_bad_files_are_usage_errors() {
     let out = d.join("out.csv");
     let o = out.to_str().unwrap().to_string();
     let sim = |extra: &[&str]| {
-        let mut a = vec!["simulate", "--theta1", "0.1", "--theta2", "0", "--t-end", "0.1", "-o", &o];
+        let mut a = vec![
+            "simulate", "--theta1", "0.1", "--theta2", "0", "--t-end", "0.1", "-o", &o,
+        ];
         a.extend_from_slice(extra);
         let e = usage_error(&a);
         assert!(!out.exists(), "{a:?} wrote its output");
@@ -334,7 +393,11 @@ fn conflicts_and_bad_files_are_usage_errors() {
     assert!(e.contains("`--m1`") && e.contains("is the model"), "{e}");
     let e = sim(&["--params", &dfki(), "--model", "rods", "--l2", "3"]);
     assert!(e.contains("`--model` and `--l2`"), "{e}");
-    let f = write(d, "m.toml", &format!("[rig]\nparams = {:?}\n[model]\nm2 = 3.0\n", dfki()));
+    let f = write(
+        d,
+        "m.toml",
+        &format!("[rig]\nparams = {:?}\n[model]\nm2 = 3.0\n", dfki()),
+    );
     let e = sim(&["--config", &f]);
     assert!(e.contains("[model] key `m2`") && e.contains("[rig]"), "{e}");
     let f = write(d, "n.toml", "[model]\nkind = \"rods\"\n");
@@ -346,10 +409,16 @@ fn conflicts_and_bad_files_are_usage_errors() {
     // Bad files.
     let text = std::fs::read_to_string(dfki()).unwrap();
     for (bad, needle) in [
-        (text.replace("m2: 0.563935954099688\n", ""), "lacks the key m2"),
+        (
+            text.replace("m2: 0.563935954099688\n", ""),
+            "lacks the key m2",
+        ),
         (text.replace("Ir:", "ir:"), "unknown key `ir`"),
         (text.replace("cf1: 0.093", "cf1: -1"), "`cf1`"),
-        (text.replace("I2: 0.053878129629650884", "I2: 0.001"), "positive definite"),
+        (
+            text.replace("I2: 0.053878129629650884", "I2: 0.001"),
+            "positive definite",
+        ),
         ("m1: [".to_string(), "not valid YAML"),
     ] {
         let f = write(d, "bad.yml", &bad);
@@ -360,16 +429,25 @@ fn conflicts_and_bad_files_are_usage_errors() {
     assert!(e.contains("none.yml"), "{e}");
     let f = write(d, "k.toml", "[rig]\nm1 = 1.0\nm2 = 1.0\n");
     let e = sim(&["--config", &f]);
-    assert!(e.contains("[rig] lacks the keys") && e.contains("r1"), "{e}");
+    assert!(
+        e.contains("[rig] lacks the keys") && e.contains("r1"),
+        "{e}"
+    );
     let f = write(d, "u.toml", "[rig]\ni1 = 1.0\n");
     let e = sim(&["--config", &f]);
     assert!(e.contains("i1") && e.contains("I1"), "{e}");
     let f = write(d, "p.toml", "[rig]\nparams = \"nowhere.yml\"\n");
     let e = sim(&["--config", &f]);
-    assert!(e.contains("[rig] params") && e.contains("nowhere.yml"), "{e}");
+    assert!(
+        e.contains("[rig] params") && e.contains("nowhere.yml"),
+        "{e}"
+    );
     // Bad limits and laws.
     let e = sim(&["--params", &dfki(), "--torque-limit", "0,1"]);
-    assert!(e.contains("--torque-limit") && e.contains("torque_limit.shoulder"), "{e}");
+    assert!(
+        e.contains("--torque-limit") && e.contains("torque_limit.shoulder"),
+        "{e}"
+    );
     let e = sim(&["--params", &dfki(), "--atan-friction", "-3"]);
     assert!(e.contains("--atan-friction"), "{e}");
     let e = sim(&["--smooth-friction", "0.1", "--atan-friction", "3"]);
@@ -379,9 +457,18 @@ fn conflicts_and_bad_files_are_usage_errors() {
     assert!(e.contains("needs `smooth_width`"), "{e}");
     // Friction needs an adaptive method: the message says it is the rig's.
     let e = sim(&["--params", &dfki(), "--method", "rk4"]);
-    assert!(e.contains("adaptive") && e.contains("rig's friction"), "{e}");
+    assert!(
+        e.contains("adaptive") && e.contains("rig's friction"),
+        "{e}"
+    );
     // dpend serve reads the file before it listens.
-    let e = usage_error(&["serve", "--port", "0", "--params", &d.join("none.yml").to_string_lossy()]);
+    let e = usage_error(&[
+        "serve",
+        "--port",
+        "0",
+        "--params",
+        &d.join("none.yml").to_string_lossy(),
+    ]);
     assert!(e.contains("none.yml"), "{e}");
 }
 
@@ -393,32 +480,90 @@ fn conflicts_and_bad_files_are_usage_errors() {
 fn friction_laws_and_limits_without_a_rig() {
     let dir = tempfile::tempdir().unwrap();
     let base = [
-        "simulate", "--theta1", "1", "--theta2", "0.5", "--t-end", "2", "--dt", "0.1", "-q",
-        "--shoulder-friction", "0.1,0.5,0.6",
+        "simulate",
+        "--theta1",
+        "1",
+        "--theta2",
+        "0.5",
+        "--t-end",
+        "2",
+        "--dt",
+        "0.1",
+        "-q",
+        "--shoulder-friction",
+        "0.1,0.5,0.6",
     ];
     let by_flag = stdout(&[&base[..], &["--atan-friction", "30"]].concat());
-    let f = write(dir.path(), "a.toml", "[friction]\nlaw = \"atan\"\nsharpness = 30.0\n");
+    let f = write(
+        dir.path(),
+        "a.toml",
+        "[friction]\nlaw = \"atan\"\nsharpness = 30.0\n",
+    );
     assert_eq!(stdout(&[&base[..], &["--config", &f]].concat()), by_flag);
     let f = write(dir.path(), "b.toml", "[friction]\nsharpness = 30.0\n");
     assert_eq!(stdout(&[&base[..], &["--config", &f]].concat()), by_flag);
     assert_ne!(stdout(&base), by_flag);
     // law = "exact" over the rig's atan law: stick–slip (the shoulder sticks).
-    let f = write(dir.path(), "c.toml", "[friction]\nlaw = \"exact\"\n[initial]\ntheta1 = 0.0\ntheta2 = 0.0\n");
-    let out = stdout(&["simulate", "--params", &dfki(), "--config", &f, "-q", "--t-end", "0.5", "--shoulder-torque", "constant:0.05"]);
+    let f = write(
+        dir.path(),
+        "c.toml",
+        "[friction]\nlaw = \"exact\"\n[initial]\ntheta1 = 0.0\ntheta2 = 0.0\n",
+    );
+    let out = stdout(&[
+        "simulate",
+        "--params",
+        &dfki(),
+        "--config",
+        &f,
+        "-q",
+        "--t-end",
+        "0.5",
+        "--shoulder-torque",
+        "constant:0.05",
+    ]);
     let (h, rows) = table(&out);
     let m = h.iter().position(|c| c == "shoulder_mode").unwrap();
-    assert!(rows.iter().all(|r| r[m] == 0.0), "held by its breakaway torque");
+    assert!(
+        rows.iter().all(|r| r[m] == 0.0),
+        "held by its breakaway torque"
+    );
     // A clipped constant torque is the constant at the limit, to the bit.
     let clip = stdout(&[
-        "simulate", "--theta1", "0.2", "--theta2", "0", "--t-end", "1", "--dt", "0.1", "-q",
-        "--shoulder-torque", "constant:5", "--torque-limit", "2,inf",
+        "simulate",
+        "--theta1",
+        "0.2",
+        "--theta2",
+        "0",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.1",
+        "-q",
+        "--shoulder-torque",
+        "constant:5",
+        "--torque-limit",
+        "2,inf",
     ]);
     let at = stdout(&[
-        "simulate", "--theta1", "0.2", "--theta2", "0", "--t-end", "1", "--dt", "0.1", "-q",
-        "--shoulder-torque", "constant:2",
+        "simulate",
+        "--theta1",
+        "0.2",
+        "--theta2",
+        "0",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.1",
+        "-q",
+        "--shoulder-torque",
+        "constant:2",
     ]);
     assert_eq!(clip, at);
-    let f = write(dir.path(), "d.toml", "[drive]\nshoulder = \"constant:5\"\ntorque_limit = [2.0, inf]\n");
+    let f = write(
+        dir.path(),
+        "d.toml",
+        "[drive]\nshoulder = \"constant:5\"\ntorque_limit = [2.0, inf]\n",
+    );
     let file = stdout(&[
         "simulate", "--theta1", "0.2", "--theta2", "0", "--t-end", "1", "--dt", "0.1", "-q",
         "--config", &f,
@@ -429,7 +574,17 @@ fn friction_laws_and_limits_without_a_rig() {
 /// The rig's warnings are printed once on stderr, and not with --quiet.
 #[test]
 fn warnings_once_and_quiet() {
-    let args = ["simulate", "--params", &dfki(), "--theta1", "0.1", "--theta2", "0", "--t-end", "0.1"];
+    let args = [
+        "simulate",
+        "--params",
+        &dfki(),
+        "--theta1",
+        "0.1",
+        "--theta2",
+        "0",
+        "--t-end",
+        "0.1",
+    ];
     let out = dpend().args(args).assert().success().get_output().clone();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.matches("warning:").count(), 1, "{err}");
@@ -450,15 +605,27 @@ fn analyses_take_the_rig() {
     let p = RigParams::dfki_c0().pendulum().unwrap();
     let out = dpend()
         .args([
-            "poincare", "--params", &dfki(), "--theta1", "1.0", "--theta2", "0.5", "--t-end", "20",
-            "--format", "json",
+            "poincare",
+            "--params",
+            &dfki(),
+            "--theta1",
+            "1.0",
+            "--theta2",
+            "0.5",
+            "--t-end",
+            "20",
+            "--format",
+            "json",
         ])
         .assert()
         .success()
         .get_output()
         .clone();
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(err.contains("friction") && err.contains("not used"), "{err}");
+    assert!(
+        err.contains("friction") && err.contains("not used"),
+        "{err}"
+    );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["meta"]["model"]["kind"], "rig");
     let y0 = p.canonical_from_velocities([1.0, 0.5, 0.0, 0.0]).unwrap();
@@ -474,32 +641,84 @@ fn analyses_take_the_rig() {
         assert!(r[at("theta2")].sin().abs() < 1e-9);
     }
     let out = stdout(&[
-        "lyapunov", "--params", &dfki(), "--theta1", "2.0", "--theta2", "2.5", "--t-end", "20",
-        "--format", "json", "-q",
+        "lyapunov",
+        "--params",
+        &dfki(),
+        "--theta1",
+        "2.0",
+        "--theta2",
+        "2.5",
+        "--t-end",
+        "20",
+        "--format",
+        "json",
+        "-q",
     ]);
     let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
     assert_eq!(v["meta"]["model"]["rig"]["gr"], 6.0);
     dpend()
-        .args(["classify", "--params", &dfki(), "--theta1", "0.1", "--theta2", "0.1", "--t-end", "50"])
+        .args([
+            "classify",
+            "--params",
+            &dfki(),
+            "--theta1",
+            "0.1",
+            "--theta2",
+            "0.1",
+            "--t-end",
+            "50",
+        ])
         .assert()
         .success()
         .stderr(predicate::str::contains("not used"));
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("trace.png");
     dpend()
-        .args(["plot", "trace", "--params", &dfki(), "--theta1", "2", "--theta2", "2", "--t-end", "2", "-q"])
+        .args([
+            "plot",
+            "trace",
+            "--params",
+            &dfki(),
+            "--theta1",
+            "2",
+            "--theta2",
+            "2",
+            "--t-end",
+            "2",
+            "-q",
+        ])
         .args(["--output", png.to_str().unwrap()])
         .assert()
         .success();
     assert!(std::fs::metadata(&png).unwrap().len() > 1000);
     let png = dir.path().join("stiction.png");
     dpend()
-        .args(["plot", "stiction", "--params", &dfki(), "--theta1", "1", "--theta2", "0", "--t-end", "2", "-q"])
+        .args([
+            "plot",
+            "stiction",
+            "--params",
+            &dfki(),
+            "--theta1",
+            "1",
+            "--theta2",
+            "0",
+            "--t-end",
+            "2",
+            "-q",
+        ])
         .args(["--output", png.to_str().unwrap()])
         .assert()
         .success();
     let out = dpend()
-        .args(["linerr", "--params", &dfki(), "--t-end", "1", "--format", "json"])
+        .args([
+            "linerr",
+            "--params",
+            &dfki(),
+            "--t-end",
+            "1",
+            "--format",
+            "json",
+        ])
         .assert()
         .success()
         .get_output()
@@ -507,7 +726,20 @@ fn analyses_take_the_rig() {
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(v["meta"]["model"]["kind"], "rig");
     // Explicit friction is still refused by the analyses.
-    let e = usage_error(&["plot", "trace", "--params", &dfki(), "--theta1", "1", "--theta2", "0", "--shoulder-friction", "0,1,1", "-o", "x.png"]);
+    let e = usage_error(&[
+        "plot",
+        "trace",
+        "--params",
+        &dfki(),
+        "--theta1",
+        "1",
+        "--theta2",
+        "0",
+        "--shoulder-friction",
+        "0,1,1",
+        "-o",
+        "x.png",
+    ]);
     assert!(e.contains("only to `dpend plot stiction`"), "{e}");
 }
 
@@ -523,8 +755,20 @@ fn maps_of_a_rig() {
     let npy = d.join("rig.npy");
     let args = |out: &Path, extra: &[&str]| {
         let mut a: Vec<String> = [
-            "map", "ftle", "--params", &dfki(), "--x", "theta1=-2:2:9", "--y", "m2=0.4:0.8:5",
-            "--theta2", "0.3", "--t-end", "3", "--quiet", "--output",
+            "map",
+            "ftle",
+            "--params",
+            &dfki(),
+            "--x",
+            "theta1=-2:2:9",
+            "--y",
+            "m2=0.4:0.8:5",
+            "--theta2",
+            "0.3",
+            "--t-end",
+            "3",
+            "--quiet",
+            "--output",
         ]
         .iter()
         .map(|s| s.to_string())
@@ -541,11 +785,24 @@ fn maps_of_a_rig() {
         .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
         .collect();
     let spec = MapSpec {
-        x: Axis { param: Param::Theta1, from: -2.0, to: 2.0, n: 9 },
-        y: Axis { param: Param::M2, from: 0.4, to: 0.8, n: 5 },
+        x: Axis {
+            param: Param::Theta1,
+            from: -2.0,
+            to: 2.0,
+            n: 9,
+        },
+        y: Axis {
+            param: Param::M2,
+            from: 0.4,
+            to: 0.8,
+            n: 5,
+        },
         base: RigParams::dfki_c0().pendulum().unwrap(),
         start: [0.0, 0.3, 0.0, 0.0],
-        quantity: Quantity::Ftle { d0: 1e-8, renorm_steps: 10 },
+        quantity: Quantity::Ftle {
+            d0: 1e-8,
+            renorm_steps: 10,
+        },
         options: MapOptions::rk4(0.01, 3.0),
     };
     spec.validate().unwrap();
@@ -559,7 +816,10 @@ fn maps_of_a_rig() {
     // joint inertia I2 = I2_cm + m2 r2² follows the mass.
     let m = spec.member(4, 0).unwrap().pendulum;
     assert_eq!(m.links()[1].m, 0.8);
-    assert_eq!(m.rotors(), RigParams::dfki_c0().pendulum().unwrap().rotors());
+    assert_eq!(
+        m.rotors(),
+        RigParams::dfki_c0().pendulum().unwrap().rotors()
+    );
     let side: serde_json::Value =
         serde_json::from_slice(&std::fs::read(d.join("rig.json")).unwrap()).unwrap();
     assert_eq!(side["pendulum"]["model"], "rig");
@@ -578,18 +838,34 @@ fn maps_of_a_rig() {
     }
     let merged = d.join("merged.npy");
     dpend()
-        .args(["merge", parts[0].to_str().unwrap(), parts[1].to_str().unwrap(), "--output", merged.to_str().unwrap()])
+        .args([
+            "merge",
+            parts[0].to_str().unwrap(),
+            parts[1].to_str().unwrap(),
+            "--output",
+            merged.to_str().unwrap(),
+        ])
         .assert()
         .success();
     assert_eq!(std::fs::read(&merged).unwrap(), b);
     let text = std::fs::read_to_string(dfki()).unwrap();
-    let other = write(d, "other.yml", &text.replace("Ir: 9.937281205437459e-05", "Ir: 2e-4"));
+    let other = write(
+        d,
+        "other.yml",
+        &text.replace("Ir: 9.937281205437459e-05", "Ir: 2e-4"),
+    );
     let mut a = args(&parts[1], &["--shard", "2/2"]);
     let at = a.iter().position(|s| s == &dfki()).unwrap();
     a[at] = other;
     dpend().args(&a).assert().success();
     let out = dpend()
-        .args(["merge", parts[0].to_str().unwrap(), parts[1].to_str().unwrap(), "--output", merged.to_str().unwrap()])
+        .args([
+            "merge",
+            parts[0].to_str().unwrap(),
+            parts[1].to_str().unwrap(),
+            "--output",
+            merged.to_str().unwrap(),
+        ])
         .assert()
         .failure()
         .get_output()

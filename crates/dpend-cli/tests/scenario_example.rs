@@ -4,7 +4,10 @@
 //! run.
 //!
 //! The schema is the CLI's: `ScenarioFile` and its sections in
-//! `src/scenario.rs` (`[model]`, `[initial]`, `[solver]`, `[friction]`, `[drive]`).
+//! `src/scenario.rs` (`[model]`, `[initial]`, `[solver]`, `[friction]`,
+//! `[drive]`, `[rig]`). A `[rig]` block, uncommented, replaces `[model]`
+//! (a rig is the model); its `params` is relative to the file, which is
+//! run from a folder beside a copy of the rig's parameter file (`data/`).
 //! The file is parsed with `deny_unknown_fields`,
 //! so a misspelt or unknown key fails the run (checked below too).
 
@@ -37,8 +40,18 @@ const SCHEMA: &[(&str, &[&str])] = &[
             "max_steps",
         ],
     ),
-    ("friction", &["shoulder", "elbow", "smooth_width"]),
-    ("drive", &["shoulder", "elbow", "pivot"]),
+    (
+        "friction",
+        &["shoulder", "elbow", "smooth_width", "law", "sharpness"],
+    ),
+    ("drive", &["shoulder", "elbow", "pivot", "torque_limit"]),
+    (
+        "rig",
+        &[
+            "params", "m1", "m2", "l1", "l2", "r1", "r2", "I1", "I2", "Ir", "gr", "b1", "b2",
+            "cf1", "cf2", "tl1", "tl2", "g",
+        ],
+    ),
 ];
 
 /// The keys of a `[friction]` joint (an inline table).
@@ -65,7 +78,9 @@ fn key_of(line: &str, commented: bool) -> Option<&str> {
         .find(|c: char| !(c.is_ascii_alphanumeric() || c == '_'))
         .unwrap_or(rest.len());
     let key = &rest[..end];
-    let first_is_letter = key.chars().next().is_some_and(|c| c.is_ascii_lowercase());
+    // Lower case but for the rig's keys I1, I2, Ir (as its parameter file spells them).
+    let first_is_letter = key.chars().next().is_some_and(|c| c.is_ascii_lowercase())
+        || ["I1", "I2", "Ir"].contains(&key);
     (first_is_letter && rest[end..].trim_start().starts_with('=')).then_some(key)
 }
 
@@ -115,18 +130,22 @@ fn blocks(ls: &[Line<'_>]) -> Vec<Vec<usize>> {
 }
 
 /// The file with `block` uncommented; an active line of the same section
-/// and key as one of the block's is dropped (the block replaces it).
+/// and key as one of the block's is dropped (the block replaces it), and a
+/// `[rig]` block drops the active `[model]` keys (the rig is the model).
 fn with_block(ls: &[Line<'_>], block: &[usize]) -> String {
     let replaced: Vec<(&str, &str)> = block
         .iter()
         .filter_map(|&i| ls[i].key.map(|(k, _)| (ls[i].section.as_str(), k)))
         .collect();
+    let rig = block.iter().any(|&i| ls[i].section == "rig");
     let mut out = String::new();
     for (i, l) in ls.iter().enumerate() {
         if block.contains(&i) {
             let r = l.text.strip_prefix('#').unwrap_or(l.text);
             out.push_str(r.strip_prefix(' ').unwrap_or(r));
-        } else if matches!(l.key, Some((k, false)) if replaced.contains(&(l.section.as_str(), k))) {
+        } else if matches!(l.key, Some((k, false)) if replaced.contains(&(l.section.as_str(), k)))
+            || (rig && l.section == "model" && matches!(l.key, Some((_, false))))
+        {
             continue;
         } else {
             out.push_str(l.text);
@@ -186,15 +205,32 @@ fn the_example_documents_every_key_and_every_method() {
 fn every_commented_block_of_the_example_runs_and_takes_effect() {
     let text = example();
     let ls = lines(&text);
-    let dir = tempfile::tempdir().expect("tmp");
+    let tmp = tempfile::tempdir().expect("tmp");
+    // The example's folder and the rig's parameter file beside it.
+    let rig_dir = tmp.path().join("data/dfki");
+    std::fs::create_dir_all(&rig_dir).expect("mkdir");
+    std::fs::copy(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../data/dfki/model_parameters.yml"),
+        rig_dir.join("model_parameters.yml"),
+    )
+    .expect("copy the parameter file");
+    let dir_path = tmp.path().join("examples");
+    std::fs::create_dir(&dir_path).expect("mkdir");
+    struct Dir(PathBuf);
+    impl Dir {
+        fn path(&self) -> &std::path::Path {
+            &self.0
+        }
+    }
+    let dir = Dir(dir_path);
     let base_path = dir.path().join("base.toml");
     std::fs::write(&base_path, &text).expect("write");
     let (code, base, err) = simulate(&base_path);
     assert_eq!(code, Some(0), "the example as written: {err}");
     let bs = blocks(&ls);
-    // Rigid links, omega, p, adaptive options, rk4, gauss6, dop853, two
-    // friction blocks, two drive blocks.
-    assert!(bs.len() >= 11, "only {} commented blocks found", bs.len());
+    // Rigid links, omega, p, adaptive options, rk4, gauss6, dop853, three
+    // friction blocks, three drive blocks, two rig blocks.
+    assert!(bs.len() >= 15, "only {} commented blocks found", bs.len());
     for (n, block) in bs.iter().enumerate() {
         let variant = with_block(&ls, block);
         let path = dir.path().join(format!("block{n}.toml"));
