@@ -194,8 +194,8 @@ pub struct FrictionArgs {
     /// Use the lab rig's friction law -kinetic*atan(K v) (K in s/rad, > 0; a rig's --params use it with K = 100) instead of exact stick-slip.
     #[arg(long, value_name = "K")]
     pub atan_friction: Option<f64>,
-    /// Torque limits of the shoulder and elbow drives, N m (> 0, inf for none): each drive torque is clipped to ±T [default: the rig's tl1,tl2 with --params, else none].
-    #[arg(long, value_name = "T1,T2")]
+    /// Torque limits, N m: one value for both joints or T1,T2 (> 0, inf for none); each joint's torque is clipped to ±T [default: the rig's tl1,tl2 with --params, else none].
+    #[arg(long, value_name = "T|T1,T2", allow_hyphen_values = true)]
     pub torque_limit: Option<String>,
     /// Shoulder drive torque: constant:T | sine:AMPLITUDE,FREQUENCY_HZ[,PHASE_RAD] | step:TIME,BEFORE,AFTER | table:FILE.csv | none.
     #[arg(long, value_name = "SPEC")]

@@ -1214,8 +1214,15 @@ impl Layered {
             any = true;
         }
         if let Some(spec) = &fa.torque_limit {
-            let v = nums(spec, "--torque-limit", 2..=2)?;
-            drives.limits = [v[0], v[1]];
+            drives.limits = match nums(spec, "--torque-limit", 1..=64)?.as_slice() {
+                [t] => [*t, *t],
+                [a, b] => [*a, *b],
+                _ => {
+                    return usage(format!(
+                        "--torque-limit `{spec}`: it takes one value or two (T1,T2), N m"
+                    ))
+                }
+            };
             drives
                 .check_limits()
                 .map_err(|e| UsageError(format!("--torque-limit: {e}")))?;

@@ -287,6 +287,20 @@ fn linearize_params_gives_a_from_the_rigs_mass_matrix() {
         assert_eq!(v["model"]["kind"], "rig");
         assert!(v["model"]["rig"].is_object());
     }
+    // `dpend control lqr --params` linearizes the same rig about up-up
+    // (q1 = π, q2 = 0): gravity's sign turns, q̈ = +M⁻¹ K q.
+    let out = stdout(&["control", "lqr", "--params", &dfki(), "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&out).unwrap();
+    let a: Vec<Vec<f64>> = serde_json::from_value(v["A"].clone()).unwrap();
+    let want = mul(inv(mj), [[g1 + g2, g2], [g2, g2]]);
+    for i in 0..2 {
+        for j in 0..2 {
+            assert!(
+                (a[2 + i][j] - want[i][j]).abs() < 1e-12 * want[i][j].abs(),
+                "lqr A"
+            );
+        }
+    }
     // The text says what is not used, once.
     let out = dpend()
         .args(["linearize", "--params", &dfki()])
