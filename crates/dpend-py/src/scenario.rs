@@ -369,6 +369,7 @@ impl PyScenario {
         d.set_item("max_steps", self.max_steps())?;
         d.set_item("friction", self.friction())?;
         d.set_item("drives", self.drives())?;
+        d.set_item("rig", self.rig())?;
         Ok(d)
     }
 
