@@ -7,8 +7,9 @@
 //! - [`HybridPendulum`]: a [`dpend_models::Pendulum`] with
 //!   [`dpend_models::Friction`] (per joint: viscous damping, kinetic and
 //!   breakaway torques; exact or smooth law) and [`dpend_models::Drives`]
-//!   (joint torques: constant, sine, step, CSV table; vertical or horizontal
-//!   pivot motion);
+//!   (joint torques: constant, sine, step, CSV table, each clipped to its
+//!   joint's torque limit, `Drives::limits`; vertical or horizontal pivot
+//!   motion);
 //! - [`run()`] / [`solve`]: the automaton, streaming [`Sample`]s and
 //!   [`Switch`]es; [`decide`] picks a mode from the torque balance;
 //! - [`Ledger`]: mechanical energy, energy dissipated (viscous, Coulomb),
