@@ -96,9 +96,12 @@ pub struct ModelSource {
     /// Start from a named scenario (see `dpend presets`); its model is used.
     #[arg(long)]
     pub preset: Option<String>,
-    /// Scenario file (TOML; see examples/scenario.toml): its [model] (and [friction] for the plant).
+    /// Scenario file (TOML; see examples/scenario.toml): its [model] or [rig] (and [friction] for the plant).
     #[arg(long, value_name = "FILE.toml")]
     pub config: Option<PathBuf>,
+    /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the model, and for the plant its friction and torque limits; not with the model flags.
+    #[arg(long, value_name = "FILE.yml")]
+    pub params: Option<PathBuf>,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub model: ModelArgs,
@@ -112,8 +115,13 @@ impl ModelSource {
             model: &self.model,
             state: &StateArgs::default(),
             solver: &SolverArgs::default(),
+            params: &self.params,
+            rig: &None,
         })?;
         let p = l.pendulum()?;
+        for w in p.warnings() {
+            note!("warning: {w}");
+        }
         Ok((l, p))
     }
 }
@@ -401,9 +409,6 @@ pub struct LoopArgs {
     /// RK4 steps of the plant per controller sample, >= 1.
     #[arg(long, default_value_t = 2)]
     pub substeps: usize,
-    /// Torque limit, N m: one value for both joints or T1,T2 [default: none].
-    #[arg(long, value_name = "T|T1,T2", allow_hyphen_values = true)]
-    pub torque_limit: Option<String>,
     /// Measurement and torque noise: ANGLE,VELOCITY[,TORQUE] standard deviations (rad, rad/s, N m).
     #[arg(long, value_name = "SA,SV[,ST]", allow_hyphen_values = true)]
     pub noise: Option<String>,
@@ -510,8 +515,12 @@ impl Setup {
             }
             None => Friction::default(),
         };
-        let limit = match &args.torque_limit {
-            None => [f64::INFINITY; 2],
+        // --torque-limit is one of the friction and drive flags; without it
+        // a rig's limits apply.
+        let limit = match &fa.torque_limit {
+            None => layers
+                .rig()
+                .map_or([f64::INFINITY; 2], |r| r.params.torque_limits()),
             Some(s) => {
                 let v = nums(s, "--torque-limit", 1..=64)?;
                 match v.as_slice() {
