@@ -809,7 +809,7 @@ fn metrics_json(m: &dpend_control::Metrics) -> serde_json::Value {
 fn metrics_text(m: &dpend_control::Metrics) -> String {
     format!(
         "swing-up time {}, energy {:.4} J, max torque {:.4} N m, integrated torque {:.4} N m s, \
-         torque cost {:.4}, smoothness {:.4} N m, velocity cost {:.4}, success {}",
+         torque cost {:.4}, smoothness {:.4} N m, velocity cost {:.4}, success (at upright) {}",
         m.swingup_time
             .map_or("- (tip not up at the end)".to_string(), |t| format!(
                 "{t:.3} s"

@@ -119,7 +119,7 @@ fn a_closed_loop_run_catches_the_pendulum_within_its_torque_limit() {
         .arg(&png)
         .assert()
         .success()
-        .stderr(predicate::str::contains("success yes"));
+        .stderr(predicate::str::contains("success (at upright) yes"));
     let text = std::fs::read_to_string(&csv).expect("csv");
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().expect("header").split(',').collect();

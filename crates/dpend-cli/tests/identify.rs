@@ -102,8 +102,16 @@ fn json_report_holds_the_estimates_and_the_target() {
     // The replay errors of both (the file's is the rig simulator's 0.0846,
     // 0.1140 rad on trajectory_00; the fit's is larger: docs/identification.md).
     let rms = |k: &str, j: usize| val[k]["rms_rad"][j].as_f64().expect("replay rms");
-    assert!((rms("replay_prior", 0) - 0.084647).abs() < 2e-6, "{}", val["replay_prior"]);
-    assert!((rms("replay_prior", 1) - 0.114024).abs() < 2e-6, "{}", val["replay_prior"]);
+    assert!(
+        (rms("replay_prior", 0) - 0.084647).abs() < 2e-6,
+        "{}",
+        val["replay_prior"]
+    );
+    assert!(
+        (rms("replay_prior", 1) - 0.114024).abs() < 2e-6,
+        "{}",
+        val["replay_prior"]
+    );
     assert!(rms("replay", 0) > 0.0 && rms("replay", 1) > 0.0);
     // The estimates are the file's values, through the prior's masses.
     let rig = dpend_rig::read_params(&out).expect("reads back");
