@@ -36,6 +36,9 @@ pub enum ControlCommand {
     /// Success rates of a controller under model error, noise and delay, over ensembles of runs.
     #[command(allow_negative_numbers = true)]
     Robustness(RobustnessArgs),
+    /// Region of attraction of an LQR: for each start of a grid, the time from which the closed loop stays in the goal box (NPY + JSON, --png).
+    #[command(allow_negative_numbers = true)]
+    Roa(RoaArgs),
 }
 
 /// The four equilibria (joint coordinates: up-up is q1 = π, q2 = 0).
@@ -1071,5 +1074,268 @@ pub fn control(cmd: &ControlCommand) -> anyhow::Result<()> {
         ControlCommand::Lqr(a) => lqr(a),
         ControlCommand::Simulate(a) => simulate_cmd(a),
         ControlCommand::Robustness(a) => robustness_cmd(a),
+        ControlCommand::Roa(a) => roa_cmd(a),
     }
+}
+
+/// `dpend control roa`.
+#[derive(Debug, Args)]
+pub struct RoaArgs {
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub source: ModelSource,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub design: DesignArgs,
+    /// Column axis, NAME=FROM:TO:N: absolute values of theta1, theta2, omega1, omega2, or of the joint coordinates q1, q2, q1_dot, q2_dot (rad, rad/s; degrees with --degrees); the other components at the target's.
+    #[arg(long, value_name = "NAME=FROM:TO:N", allow_hyphen_values = true)]
+    pub x: String,
+    /// Row axis, as --x (the same family: both absolute or both joint).
+    #[arg(long, value_name = "NAME=FROM:TO:N", allow_hyphen_values = true)]
+    pub y: String,
+    /// Read the axes in degrees (angles) and degrees per second.
+    #[arg(long, visible_alias = "deg")]
+    pub degrees: bool,
+    /// End time of every run, s, > 0.
+    #[arg(long, default_value_t = 5.0)]
+    pub t_end: f64,
+    /// Controller rate, Hz (the LQR is designed discrete at it).
+    #[arg(long, default_value_t = 500.0)]
+    pub rate: f64,
+    /// RK4 steps per sample, >= 1.
+    #[arg(long, default_value_t = 1)]
+    pub substeps: usize,
+    /// Torque limit, N m: T or T1,T2 [default: the rig's tl1, tl2, else none].
+    #[arg(long, value_name = "T|T1,T2", allow_hyphen_values = true)]
+    pub torque_limit: Option<String>,
+    /// The goal box around the target: |e| per component (q1, q2, q1_dot, q2_dot).
+    #[arg(long, value_name = "E1,E2,E3,E4", default_value = "0.05,0.05,0.5,0.5")]
+    pub tolerance: String,
+    /// The map, NPY (float64, shape (ny, nx): settle time in s, NaN where not caught); the axes and the design go to FILE.json beside it.
+    #[arg(long, short = 'o', value_name = "FILE.npy")]
+    pub output: PathBuf,
+    /// Also draw the map (.png or .svg).
+    #[arg(long, value_name = "FILE.png")]
+    pub png: Option<PathBuf>,
+    /// No summary on stderr.
+    #[arg(long, short = 'q')]
+    pub quiet: bool,
+}
+
+/// One parsed ROA axis: the coordinate, whether it is absolute, the values.
+struct RoaAxisSpec {
+    name: String,
+    index: usize,
+    absolute: bool,
+    from: f64,
+    to: f64,
+    n: usize,
+}
+
+impl RoaAxisSpec {
+    fn value(&self, k: usize) -> f64 {
+        if self.n <= 1 {
+            self.from
+        } else {
+            self.from + (self.to - self.from) * k as f64 / (self.n - 1) as f64
+        }
+    }
+}
+
+fn roa_axis(flag: &str, spec: &str, degrees: bool) -> Result<RoaAxisSpec, UsageError> {
+    let err = || {
+        UsageError(format!(
+            "--{flag} `{spec}`: expected NAME=FROM:TO:N with NAME one of theta1, theta2, omega1, \
+             omega2, q1, q2, q1_dot, q2_dot and N in 1..=4096"
+        ))
+    };
+    let (name, range) = spec.split_once('=').ok_or_else(err)?;
+    let (index, absolute) = match name.trim() {
+        "theta1" => (0, true),
+        "theta2" => (1, true),
+        "omega1" => (2, true),
+        "omega2" => (3, true),
+        "q1" => (0, false),
+        "q2" => (1, false),
+        "q1_dot" => (2, false),
+        "q2_dot" => (3, false),
+        _ => return Err(err()),
+    };
+    let parts: Vec<&str> = range.split(':').collect();
+    let [a, b, n] = parts.as_slice() else {
+        return Err(err());
+    };
+    let (from, to): (f64, f64) = (
+        a.trim().parse().map_err(|_| err())?,
+        b.trim().parse().map_err(|_| err())?,
+    );
+    let n: usize = n.trim().parse().map_err(|_| err())?;
+    if !(from.is_finite() && to.is_finite()) || n == 0 || n > 4096 {
+        return Err(err());
+    }
+    let scale = if degrees {
+        std::f64::consts::PI / 180.0
+    } else {
+        1.0
+    };
+    Ok(RoaAxisSpec {
+        name: name.trim().to_string(),
+        index,
+        absolute,
+        from: from * scale,
+        to: to * scale,
+        n,
+    })
+}
+
+/// `dpend control roa`.
+pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
+    use std::io::Write as _;
+    crate::npy::check_file_name("output", &args.output)?;
+    let (layers, p) = args.source.layers()?;
+    let ax = roa_axis("x", &args.x, args.degrees)?;
+    let ay = roa_axis("y", &args.y, args.degrees)?;
+    if ax.absolute != ay.absolute {
+        return bad(
+            "--x and --y must both be absolute (theta, omega) or both joint (q, q_dot) coordinates",
+        );
+    }
+    if ax.index == ay.index {
+        return bad(format!(
+            "--x and --y are both {}: give two coordinates",
+            ax.name
+        ));
+    }
+    if let Some(png) = &args.png {
+        dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(format!("--png: {e}")))?;
+    }
+    if !(args.rate.is_finite() && args.rate > 0.0) {
+        return bad(format!(
+            "--rate {}: must be a finite number > 0 (Hz)",
+            args.rate
+        ));
+    }
+    let lqr = args.design.design(&p, Some(1.0 / args.rate))?;
+    let rig_limits = layers
+        .rig()
+        .map_or([f64::INFINITY; 2], |r| r.params.torque_limits());
+    let limit = match &args.torque_limit {
+        None => rig_limits,
+        Some(s) => match nums(s, "--torque-limit", 1..=2)?.as_slice() {
+            [t] => [*t, *t],
+            [a, b] => [*a, *b],
+            _ => return bad("--torque-limit takes one value or two"),
+        },
+    };
+    let tol = nums(&args.tolerance, "--tolerance", 4..=4)?;
+    let opts = dpend_control::RoaOptions {
+        t_end: args.t_end,
+        rate: args.rate,
+        substeps: args.substeps,
+        torque_limit: limit,
+        tolerance: [tol[0], tol[1], tol[2], tol[3]],
+        ..dpend_control::RoaOptions::default()
+    };
+    let x0 = lqr.point.x;
+    let mut starts = Vec::with_capacity(ax.n * ay.n);
+    for j in 0..ay.n {
+        for i in 0..ax.n {
+            let mut s = if ax.absolute {
+                [x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]]
+            } else {
+                x0
+            };
+            s[ax.index] = ax.value(i);
+            s[ay.index] = ay.value(j);
+            if ax.absolute {
+                s = [s[0], s[1] - s[0], s[2], s[3] - s[2]];
+            }
+            starts.push(s);
+        }
+    }
+    let npy = stage("output", &args.output)?;
+    let side = stage("output", &crate::map::side_file(&args.output))?;
+    let png_out = args.png.as_deref().map(|p| stage("png", p)).transpose()?;
+    let started = std::time::Instant::now();
+    let values = dpend_control::roa_of_starts(&p, &lqr, &starts, &opts).map_err(control_error)?;
+    let elapsed = started.elapsed().as_secs_f64();
+    let shape = [ay.n, ax.n];
+    let mut w = crate::npy::Writer::new(std::io::BufWriter::new(npy.file()), &shape)?;
+    let bytes: Vec<u8> = values.iter().flat_map(|v| v.to_le_bytes()).collect();
+    w.write_all(&bytes)?;
+    let digest = w.finish()?;
+    let caught = values.iter().filter(|v| !v.is_nan()).count();
+    let axis_json = |a: &RoaAxisSpec| json!({"name": a.name, "from": a.from, "to": a.to, "n": a.n, "unit": if a.index < 2 { "rad" } else { "rad/s" }});
+    let meta = json!({
+        "dpend": env!("CARGO_PKG_VERSION"),
+        "kind": "roa",
+        "quantity": "settle time: from when the closed loop stays in the goal box until t_end, s (NaN: not in it at t_end)",
+        "shape": shape,
+        "x": axis_json(&ax), "y": axis_json(&ay),
+        "model": {"kind": p.kind().name(), "g": p.g(), "coefficients": p.coefficients(), "coupling": p.coupling()},
+        "preset": layers.preset_name(),
+        "controller": {"kind": "lqr", "about": args.design.target_name(), "x0": lqr.point.x,
+                       "inputs": lqr.point.input.names(), "Q": rows(&lqr.q), "R": rows(&lqr.r),
+                       "K": rows(&lqr.solution.k), "period": lqr.period},
+        "t_end": opts.t_end, "rate": opts.rate, "substeps": opts.substeps,
+        "torque_limit": opts.torque_limit.map(|v| if v.is_finite() { json!(v) } else { json!(null) }),
+        "tolerance": opts.tolerance, "settle": opts.settle,
+        "caught": caught, "cells": values.len(),
+        "npy_sha256": digest,
+    });
+    side.file()
+        .write_all((serde_json::to_string_pretty(&meta)? + "\n").as_bytes())?;
+    let mut files = vec![npy, side];
+    if let (Some(f), Some(path)) = (png_out, &args.png) {
+        let label = |a: &RoaAxisSpec| {
+            let pretty = match a.name.as_str() {
+                "theta1" => "θ1",
+                "theta2" => "θ2",
+                "omega1" => "ω1",
+                "omega2" => "ω2",
+                "q1_dot" => "q̇1",
+                "q2_dot" => "q̇2",
+                n => n,
+            };
+            format!("{pretty} ({})", if a.index < 2 { "rad" } else { "rad/s" })
+        };
+        let fig = dpend_plot::Heatmap {
+            cols: ax.n,
+            rows: ay.n,
+            values: values.clone(),
+            x: (label(&ax), ax.from, ax.to),
+            y: (label(&ay), ay.from, ay.to),
+            quantity: "settle time (s)".into(),
+            scale: dpend_plot::ColorScale::Linear,
+            top_label: None,
+            title: format!(
+                "dpend control roa: LQR about {} ({}), {} Hz, T = {} s; blank: not caught",
+                args.design.target_name(),
+                lqr.point.input.names().join(", "),
+                opts.rate,
+                opts.t_end
+            ),
+        };
+        let theme = dpend_plot::Theme::default();
+        let size = dpend_plot::Figure::default_size(&fig);
+        let bytes = match dpend_plot::ImageFormat::from_path(path)? {
+            dpend_plot::ImageFormat::Png => dpend_plot::render_png(&fig, size, &theme)?,
+            dpend_plot::ImageFormat::Svg => {
+                dpend_plot::render_svg(&fig, size, &theme)?.into_bytes()
+            }
+        };
+        f.file().write_all(&bytes)?;
+        files.push(f);
+    }
+    commit_all(files)?;
+    if !args.quiet {
+        note!(
+            "roa: {} x {} starts, {caught} caught, in {elapsed:.2} s on {} threads -> {}",
+            ax.n,
+            ay.n,
+            rayon::current_num_threads(),
+            args.output.display()
+        );
+    }
+    Ok(())
 }

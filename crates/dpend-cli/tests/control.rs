@@ -261,3 +261,62 @@ fn bad_input_exits_2_and_writes_nothing() {
         .code(2)
         .stderr(predicate::str::contains("needs a shoulder torque"));
 }
+
+#[test]
+fn roa_map_npy_side_file_and_picture() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let npy = dir.path().join("roa.npy");
+    let png = dir.path().join("roa.png");
+    dpend()
+        .args(["control", "roa", "--input", "both", "--torque-limit", "3"])
+        .args([
+            "--x",
+            "q1=2.6:3.7:6",
+            "--y",
+            "q2=-0.6:0.6:5",
+            "--t-end",
+            "3",
+            "-q",
+        ])
+        .arg("-o")
+        .arg(&npy)
+        .arg("--png")
+        .arg(&png)
+        .assert()
+        .success();
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.path().join("roa.json")).expect("side"))
+            .expect("json");
+    assert_eq!(side["shape"], serde_json::json!([5, 6]));
+    assert_eq!(side["torque_limit"], serde_json::json!([3.0, 3.0]));
+    // The NPY: a header, then 30 float64 values; the start at the target
+    // (q1 = π is not on the grid, the nearest settles fast) is caught.
+    let bytes = std::fs::read(&npy).expect("npy");
+    assert!(bytes.starts_with(b"\x93NUMPY"));
+    let data = &bytes[bytes.len() - 30 * 8..];
+    let v: Vec<f64> = data
+        .chunks(8)
+        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+        .collect();
+    let caught = v.iter().filter(|x| !x.is_nan()).count();
+    assert_eq!(side["caught"].as_u64(), Some(caught as u64));
+    assert!(caught > 0, "{v:?}");
+    assert!(std::fs::metadata(&png).expect("png").len() > 5_000);
+    // Bad axes: exit 2, nothing written.
+    let out = dir.path().join("bad.npy");
+    for (x, y, msg) in [
+        ("q1=0:1:4", "theta2=0:1:4", "must both be absolute"),
+        ("q1=0:1:4", "q1=0:1:4", "give two coordinates"),
+        ("q3=0:1:4", "q1=0:1:4", "NAME=FROM:TO:N"),
+        ("q1=0:1:0", "q2=0:1:4", "NAME=FROM:TO:N"),
+    ] {
+        dpend()
+            .args(["control", "roa", "--x", x, "--y", y])
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(msg));
+        assert!(!out.exists());
+    }
+}

@@ -32,5 +32,5 @@ pub use controller::{
 pub use lqr::{design, operating_point, wrap, ControlError, Lqr, OperatingPoint, Target};
 pub use metrics::{metrics, Metrics};
 pub use riccati::{care, dare, discretize, RiccatiError, Solution};
-pub use roa::{roa_map, RoaAxis, RoaOptions};
+pub use roa::{roa_map, roa_of_starts, RoaAxis, RoaOptions};
 pub use robustness::{robustness, RobustnessRow, Stress};

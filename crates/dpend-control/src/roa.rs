@@ -172,6 +172,51 @@ pub fn settle_time(
     entered.unwrap_or(f64::NAN)
 }
 
+fn check_options(opts: &RoaOptions) -> Result<(), ControlError> {
+    let bad = |field: &'static str, value: String, allowed: &str| {
+        Err(ControlError::Invalid {
+            field,
+            value,
+            allowed: allowed.into(),
+        })
+    };
+    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
+        return bad(
+            "t_end",
+            opts.t_end.to_string(),
+            "must be a finite number > 0",
+        );
+    }
+    if !(opts.rate.is_finite() && opts.rate > 0.0) || opts.rate * opts.t_end > 1e7 {
+        return bad(
+            "rate",
+            opts.rate.to_string(),
+            "must be > 0 with at most 10⁷ samples per run",
+        );
+    }
+    if opts.substeps == 0 || opts.substeps > 1000 {
+        return bad("substeps", opts.substeps.to_string(), "must be in 1..=1000");
+    }
+    if opts.torque_limit.iter().any(|l| l.is_nan() || *l <= 0.0) {
+        return bad(
+            "torque_limit",
+            format!("{:?}", opts.torque_limit),
+            "must be > 0 (inf for none)",
+        );
+    }
+    if opts.tolerance.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
+        return bad(
+            "tolerance",
+            format!("{:?}", opts.tolerance),
+            "must be finite and > 0",
+        );
+    }
+    if !(opts.settle.is_finite() && (0.0..1.0).contains(&opts.settle)) {
+        return bad("settle", opts.settle.to_string(), "must be in [0, 1)");
+    }
+    Ok(())
+}
+
 /// `min_i tol_i² / (S⁻¹)_ii`: the largest `c` whose level set `eᵀSe <= c`
 /// lies in the box `|e_i| <= tol_i` (0 if S is singular).
 pub fn box_cost(lqr: &Lqr, tol: &[f64; 4]) -> f64 {
@@ -183,6 +228,28 @@ pub fn box_cost(lqr: &Lqr, tol: &[f64; 4]) -> f64 {
         .filter(|c| c.is_finite() && *c > 0.0)
         .fold(f64::INFINITY, f64::min)
         .min(f64::MAX)
+}
+
+/// The settle times of `lqr` on `p` from each of `starts` (joint states),
+/// in parallel: [`settle_time`] per start, in order.
+///
+/// # Errors
+/// As [`roa_map`]'s checks of the options.
+pub fn roa_of_starts(
+    p: &Pendulum,
+    lqr: &Lqr,
+    starts: &[[f64; 4]],
+    opts: &RoaOptions,
+) -> Result<Vec<f64>, ControlError> {
+    check_options(opts)?;
+    let ctl = LqrController::new(lqr);
+    let c_box = box_cost(lqr, &opts.tolerance);
+    let input = lqr.point.input;
+    Ok(starts
+        .par_iter()
+        .with_min_len(16)
+        .map(|s| settle_time(p, &ctl, input, *s, opts, c_box))
+        .collect())
 }
 
 /// The region-of-attraction map of `lqr` on `p` (the plant, which may differ
@@ -225,40 +292,7 @@ pub fn roa_map(
             "must be another component than x's",
         );
     }
-    if !(opts.t_end.is_finite() && opts.t_end > 0.0) {
-        return bad(
-            "t_end",
-            opts.t_end.to_string(),
-            "must be a finite number > 0",
-        );
-    }
-    if !(opts.rate.is_finite() && opts.rate > 0.0) || opts.rate * opts.t_end > 1e7 {
-        return bad(
-            "rate",
-            opts.rate.to_string(),
-            "must be > 0 with at most 10⁷ samples per run",
-        );
-    }
-    if opts.substeps == 0 || opts.substeps > 1000 {
-        return bad("substeps", opts.substeps.to_string(), "must be in 1..=1000");
-    }
-    if opts.torque_limit.iter().any(|l| l.is_nan() || *l <= 0.0) {
-        return bad(
-            "torque_limit",
-            format!("{:?}", opts.torque_limit),
-            "must be > 0 (inf for none)",
-        );
-    }
-    if opts.tolerance.iter().any(|t| !(t.is_finite() && *t > 0.0)) {
-        return bad(
-            "tolerance",
-            format!("{:?}", opts.tolerance),
-            "must be finite and > 0",
-        );
-    }
-    if !(opts.settle.is_finite() && (0.0..1.0).contains(&opts.settle)) {
-        return bad("settle", opts.settle.to_string(), "must be in [0, 1)");
-    }
+    check_options(opts)?;
     let ctl = LqrController::new(lqr);
     let c_box = box_cost(lqr, &opts.tolerance);
     let x0 = lqr.point.x;
