@@ -12,7 +12,7 @@ use crate::error::{note, say, usage, UsageError};
 use crate::output::{commit_all, Staged};
 use crate::scenario::{layered, nums, Layered, Sources};
 use clap::{Args, Subcommand, ValueEnum};
-use dpend::analysis::linearize::{equilibrium, Input, DOWN_DOWN};
+use dpend::analysis::linearize::Input;
 use dpend::models::{Friction, Pendulum, Table};
 use dpend_control::{
     design, metrics, robustness, simulate, ControlError, Controller, LoopOptions, Lqr,
@@ -41,29 +41,7 @@ pub enum ControlCommand {
     Roa(RoaArgs),
 }
 
-/// The four equilibria (joint coordinates: up-up is q1 = π, q2 = 0).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum AboutArg {
-    /// Both links hanging.
-    DownDown,
-    /// Link 1 hanging, link 2 up.
-    DownUp,
-    /// Link 1 up, link 2 hanging.
-    UpDown,
-    /// Both up.
-    UpUp,
-}
-
-impl AboutArg {
-    fn name(self) -> &'static str {
-        match self {
-            AboutArg::DownDown => "down-down",
-            AboutArg::DownUp => "down-up",
-            AboutArg::UpDown => "up-down",
-            AboutArg::UpUp => "up-up",
-        }
-    }
-}
+pub use crate::linearize::AboutArg;
 
 /// Which joints the controller drives.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -177,6 +155,16 @@ fn weight(name: &str, spec: &str, n: usize) -> Result<DMatrix<f64>, UsageError> 
     }
 }
 
+/// `--torque-limit T` or `T1,T2`; `default` without the flag.
+fn torque_limit(spec: &Option<String>, default: [f64; 2]) -> Result<[f64; 2], UsageError> {
+    let Some(s) = spec else { return Ok(default) };
+    match nums(s, "--torque-limit", 1..=64)?.as_slice() {
+        [t] => Ok([*t, *t]),
+        [a, b] => Ok([*a, *b]),
+        _ => usage("--torque-limit takes one value or two (T1,T2)"),
+    }
+}
+
 /// A usage error (exit 2) as an `anyhow` result.
 fn bad<T>(msg: impl Into<String>) -> anyhow::Result<T> {
     Err(UsageError(msg.into()).into())
@@ -193,9 +181,7 @@ impl DesignArgs {
                 let v = nums(s, "--hold", 2..=2)?;
                 Ok(Target::Held([v[0], v[1]]))
             }
-            None => Ok(Target::Equilibrium(
-                equilibrium(self.about.name()).unwrap_or(DOWN_DOWN),
-            )),
+            None => Ok(Target::Equilibrium(self.about.equilibrium())),
         }
     }
 
@@ -208,7 +194,7 @@ impl DesignArgs {
     fn target_name(&self) -> String {
         match &self.hold {
             Some(h) => format!("held ({h})"),
-            None => self.about.name().to_string(),
+            None => self.about.equilibrium().name().to_string(),
         }
     }
 }
@@ -520,19 +506,10 @@ impl Setup {
         };
         // --torque-limit is one of the friction and drive flags; without it
         // a rig's limits apply.
-        let limit = match &fa.torque_limit {
-            None => layers
-                .rig()
-                .map_or([f64::INFINITY; 2], |r| r.params.torque_limits()),
-            Some(s) => {
-                let v = nums(s, "--torque-limit", 1..=64)?;
-                match v.as_slice() {
-                    [t] => [*t, *t],
-                    [a, b] => [*a, *b],
-                    _ => return bad("--torque-limit takes one value or two (T1,T2)"),
-                }
-            }
-        };
+        let rig_limits = layers
+            .rig()
+            .map_or([f64::INFINITY; 2], |r| r.params.torque_limits());
+        let limit = torque_limit(&fa.torque_limit, rig_limits)?;
         let noise = match &args.noise {
             None => Noise::default(),
             Some(s) => {
@@ -582,7 +559,7 @@ impl Setup {
             _ => None,
         };
         let target = lqr.as_ref().map(|l| l.point.x).unwrap_or_else(|| {
-            let e = equilibrium(design.about.name()).unwrap_or(DOWN_DOWN);
+            let e = design.about.equilibrium();
             let [t1, t2] = dpend::analysis::linearize::equilibrium_angles(e);
             [t1, dpend_control::wrap(t2 - t1), 0.0, 0.0]
         });
@@ -677,7 +654,7 @@ impl Setup {
                         [v[0] * scale, v[1] * scale, 0.0, 0.0]
                     }
                     None => {
-                        let e = equilibrium(a.design.about.name()).unwrap_or(DOWN_DOWN);
+                        let e = a.design.about.equilibrium();
                         let [t1, t2] = dpend::analysis::linearize::equilibrium_angles(e);
                         [t1, dpend_control::wrap(t2 - t1), 0.0, 0.0]
                     }
@@ -1219,14 +1196,7 @@ pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
     let rig_limits = layers
         .rig()
         .map_or([f64::INFINITY; 2], |r| r.params.torque_limits());
-    let limit = match &args.torque_limit {
-        None => rig_limits,
-        Some(s) => match nums(s, "--torque-limit", 1..=2)?.as_slice() {
-            [t] => [*t, *t],
-            [a, b] => [*a, *b],
-            _ => return bad("--torque-limit takes one value or two"),
-        },
-    };
+    let limit = torque_limit(&args.torque_limit, rig_limits)?;
     let tol = nums(&args.tolerance, "--tolerance", 4..=4)?;
     let opts = dpend_control::RoaOptions {
         t_end: args.t_end,

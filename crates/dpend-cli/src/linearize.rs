@@ -31,7 +31,8 @@ pub enum AboutArg {
 }
 
 impl AboutArg {
-    fn equilibrium(self) -> Equilibrium {
+    /// The equilibrium.
+    pub fn equilibrium(self) -> Equilibrium {
         let name = match self {
             AboutArg::DownDown => "down-down",
             AboutArg::DownUp => "down-up",

@@ -13,16 +13,7 @@ use nalgebra::{dvector, DMatrix};
 use std::time::Instant;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let p = RigParams {
-        ir: 0.0,
-        gr: 1.0,
-        b1: 0.0,
-        b2: 0.0,
-        cf1: 0.0,
-        cf2: 0.0,
-        ..RigParams::dfki_c0()
-    }
-    .pendulum()?;
+    let p = RigParams::platform().pendulum()?;
     let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
     let lqr = design(
         &p,

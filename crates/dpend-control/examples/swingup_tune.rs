@@ -19,16 +19,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Some("acrobot") | None => Underactuated::Acrobot,
         Some(other) => return Err(format!("unknown system {other:?}: acrobot or pendubot").into()),
     };
-    let p = RigParams {
-        ir: 0.0,
-        gr: 1.0,
-        b1: 0.0,
-        b2: 0.0,
-        cf1: 0.0,
-        cf2: 0.0,
-        ..RigParams::dfki_c0()
-    }
-    .pendulum()?;
+    let p = RigParams::platform().pendulum()?;
     let input = match kind {
         Underactuated::Acrobot => Input::Elbow,
         Underactuated::Pendubot => Input::Shoulder,

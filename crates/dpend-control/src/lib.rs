@@ -12,8 +12,8 @@
 //!   PD and computed torque, open-loop tables);
 //! - [`closed_loop`]: a sampled controller on the plant through torque
 //!   limits, delay, a first-order torque response and seeded noise;
-//! - [`metrics`]: the public acrobot/pendubot benchmark's metrics of a run;
-//! - [`robustness`]: success rates over ensembles of runs with the plant's
+//! - [`mod@metrics`]: the public acrobot/pendubot benchmark's metrics of a run;
+//! - [`mod@robustness`]: success rates over ensembles of runs with the plant's
 //!   parameters off, noise or delay;
 //! - [`roa`]: regions of attraction of LQR designs over grids of starts.
 

@@ -6,7 +6,7 @@
 //! index, so a table is reproducible and every run independent). The
 //! controller is made fresh for each run by the caller's factory, from the
 //! *nominal* model; the stresses act on the plant and the loop only.
-//! Success is the benchmark's ([`crate::metrics`]): the final state within
+//! Success is the benchmark's ([`mod@crate::metrics`]): the final state within
 //! (0.35, 0.35, 1, 1) of upright.
 
 use crate::closed_loop::{simulate, LoopOptions, Plant};

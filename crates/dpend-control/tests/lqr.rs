@@ -11,27 +11,7 @@ use std::process::Command;
 
 /// The acrobot/pendubot platform of issue 14 (design C.0, no friction, no rotors).
 fn platform() -> Pendulum {
-    RigParams {
-        m1: 0.6416938,
-        m2: 0.5639360,
-        l1: 0.2,
-        l2: 0.3,
-        r1: 0.2,
-        r2: 0.3212670,
-        i1: 0.0267108,
-        i2: 0.0538781,
-        ir: 0.0,
-        gr: 1.0,
-        b1: 0.0,
-        b2: 0.0,
-        cf1: 0.0,
-        cf2: 0.0,
-        tl1: f64::INFINITY,
-        tl2: f64::INFINITY,
-        g: 9.81,
-    }
-    .pendulum()
-    .expect("platform")
+    RigParams::platform().pendulum().expect("platform")
 }
 
 fn models() -> [(&'static str, Pendulum); 2] {

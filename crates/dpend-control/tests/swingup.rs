@@ -12,27 +12,7 @@ use dpend_models::{Friction, Pendulum, RigParams};
 use nalgebra::{dvector, DMatrix};
 
 fn platform() -> Pendulum {
-    RigParams {
-        m1: 0.6416938,
-        m2: 0.5639360,
-        l1: 0.2,
-        l2: 0.3,
-        r1: 0.2,
-        r2: 0.3212670,
-        i1: 0.0267108,
-        i2: 0.0538781,
-        ir: 0.0,
-        gr: 1.0,
-        b1: 0.0,
-        b2: 0.0,
-        cf1: 0.0,
-        cf2: 0.0,
-        tl1: 6.0,
-        tl2: 6.0,
-        g: 9.81,
-    }
-    .pendulum()
-    .unwrap()
+    RigParams::platform().pendulum().expect("platform")
 }
 
 fn swing_up(kind: Underactuated, gains: SwingUpGains) -> (Pendulum, Trace) {

@@ -144,6 +144,32 @@ impl RigParams {
         }
     }
 
+    /// The same platform as the public acrobot/pendubot control benchmark
+    /// uses it (issue 14's reference): the parameters to seven digits, no
+    /// rotor inertia, no friction, a 6 N m limit on each motor
+    /// (`examples/acrobot.toml`).
+    pub fn platform() -> Self {
+        Self {
+            m1: 0.6416938,
+            m2: 0.5639360,
+            l1: 0.2,
+            l2: 0.3,
+            r1: 0.2,
+            r2: 0.3212670,
+            i1: 0.0267108,
+            i2: 0.0538781,
+            ir: 0.0,
+            gr: 1.0,
+            b1: 0.0,
+            b2: 0.0,
+            cf1: 0.0,
+            cf2: 0.0,
+            tl1: 6.0,
+            tl2: 6.0,
+            g: 9.81,
+        }
+    }
+
     /// Check every parameter's range and that the mass matrix is positive
     /// definite at every angle.
     ///
