@@ -204,7 +204,7 @@ pub struct SwingUpGains {
 impl SwingUpGains {
     /// Gains that swing up the acrobot of the public platform (design C.0,
     /// elbow limit 6 N m, 500 Hz, LQR Q = diag(10, 10, 1, 1), R = 1):
-    /// `tests/swingup.rs`. All 18 gain sets kD ∈ {0.3, 0.5, 1}, kP ∈ {2, 3,
+    /// `tests/swingup.rs`. 17 of the 18 gain sets kD ∈ {0.3, 0.5, 1}, kP ∈ {2, 3,
     /// 5}, kV ∈ {0.5, 1} swing it up and hold it with this switch
     /// (`cargo run -p dpend-control --example swingup_tune -- acrobot 3e5`).
     pub const PLATFORM_ACROBOT: SwingUpGains = SwingUpGains {
