@@ -229,7 +229,10 @@ fn joint_state(p: &Pendulum, y: &[f64; 4]) -> [f64; 4] {
 }
 
 fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] {
-    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| [0, 1, 2, 3].map(|i| y[i] + a * k[i]);
+    // `y + a k` as dpend-ode's RK4 and the ensemble lanes form it.
+    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| {
+        [0, 1, 2, 3].map(|i| dpend_ode::arith::madd(a, k[i], y[i]))
+    };
     let k1 = s.rhs(t, &y);
     let k2 = s.rhs(t + 0.5 * h, &add(&y, &k1, 0.5 * h));
     let k3 = s.rhs(t + 0.5 * h, &add(&y, &k2, 0.5 * h));

@@ -17,12 +17,15 @@
 //! parallel.
 //!
 //! The loop is specialised for linear state feedback `u = u* − K e` (the
-//! LQR), without noise or delay, so it runs at the speed of the bare model:
-//! one RK4 step per sample by default.
+//! LQR), without noise or delay, and runs eight starts at once in the SIMD
+//! lanes of `dpend-ensemble` (its right-hand side plus each lane's held
+//! torque), bit for bit the scalar [`settle_time`]: one RK4 step per sample
+//! by default.
 
 use crate::controller::LqrController;
 use crate::lqr::{ControlError, Lqr};
 use dpend_analysis::linearize::Input;
+use dpend_ensemble::lanes::{rhs_guarded, rk4_combine, Coeffs, State, LANES};
 use dpend_models::{GeneralizedForces, Pendulum};
 use dpend_ode::System;
 use rayon::prelude::*;
@@ -96,7 +99,10 @@ impl GeneralizedForces for Hold {
 
 #[inline(always)]
 fn rk4<S: System<4>>(s: &S, y: [f64; 4], h: f64) -> [f64; 4] {
-    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| [0, 1, 2, 3].map(|i| y[i] + a * k[i]);
+    // `y + a k` as dpend-ode's RK4 and the ensemble lanes form it.
+    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| {
+        [0, 1, 2, 3].map(|i| dpend_ode::arith::madd(a, k[i], y[i]))
+    };
     let k1 = s.rhs(0.0, &y);
     let k2 = s.rhs(0.0, &add(&y, &k1, 0.5 * h));
     let k3 = s.rhs(0.0, &add(&y, &k2, 0.5 * h));
@@ -230,8 +236,147 @@ pub fn box_cost(lqr: &Lqr, tol: &[f64; 4]) -> f64 {
         .min(f64::MAX)
 }
 
+/// Eight runs at once in the SIMD lanes of `dpend-ensemble` (its
+/// right-hand side, bit for bit `Pendulum::rhs`, plus each lane's held
+/// torque as generalised forces): bit for bit [`settle_time`] per lane.
+fn settle_lanes<const COUPLED: bool>(
+    p: &Pendulum,
+    c: &Coeffs<COUPLED>,
+    lqr: &LqrController,
+    input: Input,
+    starts: &[[f64; 4]],
+    opts: &RoaOptions,
+    c_box: f64,
+) -> [f64; LANES] {
+    let settle = opts.settle * c_box;
+    let used = starts.len().min(LANES);
+    let mut y: State = [[0.0; LANES]; 4];
+    for l in 0..LANES {
+        // Unused lanes repeat the first start (their results are dropped).
+        let x0 = starts[l.min(used - 1)];
+        let [p1, p2] = p.momenta(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
+        let yl = [x0[0], x0[0] + x0[1], p1, p2];
+        for j in 0..4 {
+            y[j][l] = yl[j];
+        }
+    }
+    let mask = match input {
+        Input::Shoulder => [1.0, 0.0],
+        Input::Elbow => [0.0, 1.0],
+        _ => [1.0, 1.0],
+    };
+    let period = 1.0 / opts.rate;
+    let n = (opts.t_end * opts.rate).floor() as usize;
+    let mut entered: [Option<f64>; LANES] = [None; LANES];
+    let mut result = [f64::NAN; LANES];
+    let mut done = [false; LANES];
+    for l in used..LANES {
+        done[l] = true;
+    }
+    let scalar = |_: usize, yl: &[f64; 4]| p.rhs(0.0, yl);
+    let plus = |f: &mut State, q: &[[f64; LANES]; 2]| {
+        for l in 0..LANES {
+            f[2][l] += q[0][l];
+            f[3][l] += q[1][l];
+        }
+    };
+    for k in 0..=n {
+        let t = k as f64 * period;
+        let f0 = rhs_guarded(c, &y, &scalar);
+        let mut q = [[0.0; LANES]; 2];
+        for l in 0..LANES {
+            if done[l] {
+                continue;
+            }
+            let x = [y[0][l], y[1][l] - y[0][l], f0[0][l], f0[1][l] - f0[0][l]];
+            if !x.iter().all(|v| v.is_finite()) {
+                done[l] = true;
+                continue;
+            }
+            let e = lqr.error(&x);
+            let inside = e
+                .iter()
+                .zip(&opts.tolerance)
+                .all(|(e, tol)| e.abs() <= *tol);
+            match (inside, entered[l]) {
+                (true, None) => entered[l] = Some(t),
+                (false, Some(_)) => entered[l] = None,
+                _ => {}
+            }
+            if inside && lqr.cost_of_error(&e) < settle {
+                result[l] = entered[l].unwrap_or(t);
+                done[l] = true;
+                continue;
+            }
+            if k == n {
+                result[l] = entered[l].unwrap_or(f64::NAN);
+                done[l] = true;
+                continue;
+            }
+            let cmd = lqr.torque_of_error(&e);
+            let tau = [0, 1].map(|i| {
+                let v = if cmd[i].is_finite() {
+                    cmd[i] * mask[i]
+                } else {
+                    0.0
+                };
+                v.clamp(-opts.torque_limit[i], opts.torque_limit[i])
+            });
+            q[0][l] = tau[0] - tau[1];
+            q[1][l] = tau[1];
+        }
+        if done.iter().all(|d| *d) {
+            break;
+        }
+        let h = ((k + 1) as f64 * period - t) / opts.substeps as f64;
+        for s in 0..opts.substeps {
+            let mut k1 = if s == 0 {
+                f0
+            } else {
+                rhs_guarded(c, &y, &scalar)
+            };
+            plus(&mut k1, &q);
+            let mut k2 = rhs_guarded(c, &axpy(&y, 0.5 * h, &k1), &scalar);
+            plus(&mut k2, &q);
+            let mut k3 = rhs_guarded(c, &axpy(&y, 0.5 * h, &k2), &scalar);
+            plus(&mut k3, &q);
+            let mut k4 = rhs_guarded(c, &axpy(&y, h, &k3), &scalar);
+            plus(&mut k4, &q);
+            y = rk4_combine(&y, &k1, &k2, &k3, &k4, h);
+        }
+    }
+    result
+}
+
+/// `y + a k` in every lane, as `dpend-ensemble`'s RK4 stages form it.
+#[inline(always)]
+fn axpy(y: &State, a: f64, k: &State) -> State {
+    let mut out = *y;
+    for j in 0..4 {
+        for i in 0..LANES {
+            out[j][i] = dpend_ode::arith::madd(a, k[j][i], out[j][i]);
+        }
+    }
+    out
+}
+
+/// The lane coefficients of `p` (every lane the same pendulum).
+fn coeffs<const COUPLED: bool>(p: &Pendulum) -> Coeffs<COUPLED> {
+    let [j1, j2, k, g1, g2] = p.coefficients();
+    Coeffs {
+        j1: [j1; LANES],
+        j2: [j2; LANES],
+        k: [k; LANES],
+        g1: [g1; LANES],
+        g2: [g2; LANES],
+        det0: [p.det0(); LANES],
+        c0: [p.coupling(); LANES],
+    }
+}
+
 /// The settle times of `lqr` on `p` from each of `starts` (joint states),
-/// in parallel: [`settle_time`] per start, in order.
+/// in parallel, eight at a time in SIMD lanes: [`settle_time`] per start
+/// (bit for bit), in order.
 ///
 /// # Errors
 /// As [`roa_map`]'s checks of the options.
@@ -245,10 +390,24 @@ pub fn roa_of_starts(
     let ctl = LqrController::new(lqr);
     let c_box = box_cost(lqr, &opts.tolerance);
     let input = lqr.point.input;
-    Ok(starts
-        .par_iter()
-        .with_min_len(16)
-        .map(|s| settle_time(p, &ctl, input, *s, opts, c_box))
+    let chunks: Vec<[f64; LANES]> = if p.coupling() == 0.0 {
+        let c = coeffs::<false>(p);
+        starts
+            .par_chunks(LANES)
+            .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))
+            .collect()
+    } else {
+        let c = coeffs::<true>(p);
+        starts
+            .par_chunks(LANES)
+            .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))
+            .collect()
+    };
+    Ok(chunks
+        .iter()
+        .flatten()
+        .copied()
+        .take(starts.len())
         .collect())
 }
 
@@ -293,22 +452,15 @@ pub fn roa_map(
         );
     }
     check_options(opts)?;
-    let ctl = LqrController::new(lqr);
-    let c_box = box_cost(lqr, &opts.tolerance);
     let x0 = lqr.point.x;
-    let input = lqr.point.input;
-    let rows: Vec<Vec<f64>> = (0..y.n)
-        .into_par_iter()
-        .map(|j| {
-            (0..x.n)
-                .map(|i| {
-                    let mut s = x0;
-                    s[x.component] += x.value(i);
-                    s[y.component] += y.value(j);
-                    settle_time(p, &ctl, input, s, opts, c_box)
-                })
-                .collect()
-        })
-        .collect();
-    Ok(rows.concat())
+    let mut starts = Vec::with_capacity(x.n * y.n);
+    for j in 0..y.n {
+        for i in 0..x.n {
+            let mut s = x0;
+            s[x.component] += x.value(i);
+            s[y.component] += y.value(j);
+            starts.push(s);
+        }
+    }
+    roa_of_starts(p, lqr, &starts, opts)
 }

@@ -204,3 +204,54 @@ fn stopping_early_inside_the_small_ellipsoid_changes_no_settle_time() {
     }
     assert!(a.iter().any(|v| v.is_nan()) && a.iter().any(|v| !v.is_nan()));
 }
+
+#[test]
+fn the_lanes_are_the_scalar_loop_bit_for_bit() {
+    use dpend_control::roa::{box_cost, settle_time};
+    // A rig with rotors (the coupled lanes) and a point-mass pendulum.
+    for p in [
+        RigParams::dfki_c0().pendulum().unwrap(),
+        dpend_models::Pendulum::point_masses(1.0, 2.0, 1.0, 0.5, 9.81).unwrap(),
+    ] {
+        let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
+        let lqr = design(
+            &p,
+            Target::Equilibrium(UP_UP),
+            Input::Elbow,
+            &q,
+            &DMatrix::identity(1, 1),
+            Some(0.002),
+        )
+        .unwrap();
+        let opts = RoaOptions {
+            t_end: 2.0,
+            torque_limit: [3.0, 3.0],
+            substeps: 2,
+            ..RoaOptions::default()
+        };
+        // 21 starts: two full chunks of eight and a partial one.
+        let starts: Vec<[f64; 4]> = (0..21)
+            .map(|k| {
+                let a = k as f64 / 20.0 - 0.5;
+                [std::f64::consts::PI + 0.6 * a, -0.8 * a, 0.5 * a, 0.0]
+            })
+            .collect();
+        let lanes = dpend_control::roa_of_starts(&p, &lqr, &starts, &opts).unwrap();
+        let ctl = LqrController::new(&lqr);
+        let c_box = box_cost(&lqr, &opts.tolerance);
+        let (mut caught, mut lost) = (0, 0);
+        for (s, got) in starts.iter().zip(&lanes) {
+            let want = settle_time(&p, &ctl, Input::Elbow, *s, &opts, c_box);
+            assert!(
+                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                "{s:?}: {got} vs {want}"
+            );
+            if got.is_nan() {
+                lost += 1
+            } else {
+                caught += 1
+            }
+        }
+        assert!(caught > 0 && lost > 0, "caught {caught}, lost {lost}");
+    }
+}
