@@ -89,7 +89,7 @@ pub enum Command {
     /// Replay a rig's measured torques through its model from the log's first state: simulated beside measured angles (CSV/JSON), the error table, --png (docs/rig.md).
     #[command(allow_negative_numbers = true)]
     Replay(crate::replay::ReplayArgs),
-    /// Control: LQR designs (K, S, closed-loop eigenvalues), closed-loop runs with torque limits, noise and delay, robustness tables (docs/control.md).
+    /// Control: LQR designs (K, S, closed-loop eigenvalues), closed-loop runs with torque limits, noise and delay, robustness tables, regions of attraction (docs/control.md).
     #[command(subcommand)]
     Control(crate::control::ControlCommand),
     /// Join `dpend map --shard K/N` parts into the map a single run gives, bit for bit.

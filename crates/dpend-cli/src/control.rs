@@ -1193,6 +1193,16 @@ pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
         ));
     }
     let lqr = args.design.design(&p, Some(1.0 / args.rate))?;
+    if !args.quiet
+        && layers
+            .forces(&FrictionArgs::default())?
+            .is_some_and(|f| f.friction.any())
+    {
+        note!(
+            "warning: the region of attraction is mapped on the frictionless plant; the joint \
+             friction of the model is not used"
+        );
+    }
     let rig_limits = layers
         .rig()
         .map_or([f64::INFINITY; 2], |r| r.params.torque_limits());
