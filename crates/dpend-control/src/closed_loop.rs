@@ -222,14 +222,44 @@ impl GeneralizedForces for Forces {
     }
 }
 
-/// Joint state from the canonical state.
-fn joint_state(p: &Pendulum, y: &[f64; 4]) -> [f64; 4] {
+/// Joint state `(q1, q2, q̇1, q̇2)` from the canonical state.
+pub(crate) fn joint_state(p: &Pendulum, y: &[f64; 4]) -> [f64; 4] {
     let [w1, w2] = p.velocities(y);
     [y[0], y[1] - y[0], w1, w2 - w1]
 }
 
-fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] {
-    // `y + a k` as dpend-ode's RK4 and the ensemble lanes form it.
+/// The canonical state `(θ1, θ2, p1, p2)` of the joint state `x`.
+pub(crate) fn canonical(p: &Pendulum, x: &[f64; 4]) -> [f64; 4] {
+    let [p1, p2] = p.momenta(x[0], x[0] + x[1], x[2], x[2] + x[3]);
+    [x[0], x[0] + x[1], p1, p2]
+}
+
+/// 1 for the actuated joints of `input`, 0 for the others.
+pub(crate) fn input_mask(input: Input) -> [f64; 2] {
+    match input {
+        Input::Shoulder => [1.0, 0.0],
+        Input::Elbow => [0.0, 1.0],
+        _ => [1.0, 1.0],
+    }
+}
+
+/// The torque a command becomes at the motors: a non-finite command taken
+/// as 0, masked to the actuated joints, clipped to the limits.
+#[inline]
+pub(crate) fn limited(cmd: [f64; 2], mask: [f64; 2], limit: [f64; 2]) -> [f64; 2] {
+    [0, 1].map(|i| {
+        let c = if cmd[i].is_finite() {
+            cmd[i] * mask[i]
+        } else {
+            0.0
+        };
+        c.clamp(-limit[i], limit[i])
+    })
+}
+
+/// One classical RK4 step, the stages `y + a k` formed as dpend-ode's RK4
+/// and the ensemble lanes form them.
+pub(crate) fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] {
     let add = |y: &[f64; 4], k: &[f64; 4], a: f64| {
         [0, 1, 2, 3].map(|i| dpend_ode::arith::madd(a, k[i], y[i]))
     };
@@ -279,11 +309,7 @@ pub fn simulate(
     }
     controller.reset();
     let p = plant.pendulum;
-    let to_canonical = |x: [f64; 4]| {
-        let [p1, p2] = p.momenta(x[0], x[0] + x[1], x[2], x[2] + x[3]);
-        [x[0], x[0] + x[1], p1, p2]
-    };
-    let mut y = to_canonical(x0);
+    let mut y = canonical(&p, &x0);
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -293,11 +319,7 @@ pub fn simulate(
         normal(opts.noise.velocity),
         normal(opts.noise.torque),
     );
-    let mask = match opts.input {
-        Input::Shoulder => [1.0, 0.0],
-        Input::Elbow => [0.0, 1.0],
-        _ => [1.0, 1.0],
-    };
+    let mask = input_mask(opts.input);
     let lag = if opts.time_constant > 0.0 {
         1.0 / opts.time_constant
     } else {
@@ -326,15 +348,7 @@ pub fn simulate(
             x[3] + sample(&nv),
         ];
         let cmd = controller.torque(t, &meas);
-        let limited = [0, 1].map(|i| {
-            let c = if cmd[i].is_finite() {
-                cmd[i] * mask[i]
-            } else {
-                0.0
-            };
-            c.clamp(-opts.torque_limit[i], opts.torque_limit[i])
-        });
-        pending.push_back((t + opts.delay, limited));
+        pending.push_back((t + opts.delay, limited(cmd, mask, opts.torque_limit)));
         let tn = [sample(&nt) * mask[0], sample(&nt) * mask[1]];
         // Commands due now take effect before the sample is recorded.
         while let Some(&(te, c)) = pending.front() {

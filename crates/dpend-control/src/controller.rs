@@ -280,8 +280,7 @@ pub fn joint_dynamics(p: &Pendulum, x: &[f64; 4]) -> ([[f64; 2]; 2], [f64; 2]) {
 
 /// The total energy at the joint state `x`, J.
 pub fn joint_energy(p: &Pendulum, x: &[f64; 4]) -> f64 {
-    let [p1, p2] = p.momenta(x[0], x[0] + x[1], x[2], x[2] + x[3]);
-    p.energy(&[x[0], x[0] + x[1], p1, p2]).total
+    p.energy(&crate::closed_loop::canonical(p, x)).total
 }
 
 impl SwingUp {

@@ -22,6 +22,7 @@
 //! torque), bit for bit the scalar [`settle_time`]: one RK4 step per sample
 //! by default.
 
+use crate::closed_loop::{canonical, input_mask, joint_state, limited, rk4};
 use crate::controller::LqrController;
 use crate::lqr::{ControlError, Lqr};
 use dpend_analysis::linearize::Input;
@@ -97,20 +98,6 @@ impl GeneralizedForces for Hold {
     }
 }
 
-#[inline(always)]
-fn rk4<S: System<4>>(s: &S, y: [f64; 4], h: f64) -> [f64; 4] {
-    // `y + a k` as dpend-ode's RK4 and the ensemble lanes form it.
-    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| {
-        [0, 1, 2, 3].map(|i| dpend_ode::arith::madd(a, k[i], y[i]))
-    };
-    let k1 = s.rhs(0.0, &y);
-    let k2 = s.rhs(0.0, &add(&y, &k1, 0.5 * h));
-    let k3 = s.rhs(0.0, &add(&y, &k2, 0.5 * h));
-    let k4 = s.rhs(0.0, &add(&y, &k3, h));
-    let h6 = h / 6.0;
-    [0, 1, 2, 3].map(|i| dpend_ode::rk4::increment(y[i], k1[i], k2[i], k3[i], k4[i], h6))
-}
-
 /// The time from which one run stays in the goal box (NaN if it is not in
 /// it at the end).
 pub fn settle_time(
@@ -122,22 +109,14 @@ pub fn settle_time(
     c_box: f64,
 ) -> f64 {
     let settle = opts.settle * c_box;
-    let mut y = {
-        let [p1, p2] = p.momenta(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
-        [x0[0], x0[0] + x0[1], p1, p2]
-    };
+    let mut y = canonical(p, &x0);
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
     let mut entered: Option<f64> = None;
-    let mask = match input {
-        Input::Shoulder => [1.0, 0.0],
-        Input::Elbow => [0.0, 1.0],
-        _ => [1.0, 1.0],
-    };
+    let mask = input_mask(input);
     for k in 0..=n {
         let t = k as f64 * period;
-        let [w1, w2] = p.velocities(&y);
-        let x = [y[0], y[1] - y[0], w1, w2 - w1];
+        let x = joint_state(p, &y);
         if !x.iter().all(|v| v.is_finite()) {
             return f64::NAN;
         }
@@ -157,22 +136,13 @@ pub fn settle_time(
         if k == n {
             break;
         }
-        // As the general loop: the command of the measured (here exact) state,
-        // a non-finite one taken as 0, masked to the inputs, clipped.
-        let cmd = lqr.torque_of_error(&e);
-        let tau = [0, 1].map(|i| {
-            let c = if cmd[i].is_finite() {
-                cmd[i] * mask[i]
-            } else {
-                0.0
-            };
-            c.clamp(-opts.torque_limit[i], opts.torque_limit[i])
-        });
+        // As the general loop: the command of the measured (here exact) state.
+        let tau = limited(lqr.torque_of_error(&e), mask, opts.torque_limit);
         let sys = p.with_forces(Hold { tau });
         // The sample grid exactly as the general loop steps it.
         let h = ((k + 1) as f64 * period - t) / opts.substeps as f64;
         for _ in 0..opts.substeps {
-            y = rk4(&sys, y, h);
+            y = rk4(&sys, 0.0, y, h);
         }
     }
     entered.unwrap_or(f64::NAN)
@@ -253,18 +223,12 @@ fn settle_lanes<const COUPLED: bool>(
     let mut y: State = [[0.0; LANES]; 4];
     for l in 0..LANES {
         // Unused lanes repeat the first start (their results are dropped).
-        let x0 = starts[l.min(used - 1)];
-        let [p1, p2] = p.momenta(x0[0], x0[0] + x0[1], x0[2], x0[2] + x0[3]);
-        let yl = [x0[0], x0[0] + x0[1], p1, p2];
+        let yl = canonical(p, &starts[l.min(used - 1)]);
         for j in 0..4 {
             y[j][l] = yl[j];
         }
     }
-    let mask = match input {
-        Input::Shoulder => [1.0, 0.0],
-        Input::Elbow => [0.0, 1.0],
-        _ => [1.0, 1.0],
-    };
+    let mask = input_mask(input);
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
     let mut entered: [Option<f64>; LANES] = [None; LANES];
@@ -313,15 +277,7 @@ fn settle_lanes<const COUPLED: bool>(
                 done[l] = true;
                 continue;
             }
-            let cmd = lqr.torque_of_error(&e);
-            let tau = [0, 1].map(|i| {
-                let v = if cmd[i].is_finite() {
-                    cmd[i] * mask[i]
-                } else {
-                    0.0
-                };
-                v.clamp(-opts.torque_limit[i], opts.torque_limit[i])
-            });
+            let tau = limited(lqr.torque_of_error(&e), mask, opts.torque_limit);
             q[0][l] = tau[0] - tau[1];
             q[1][l] = tau[1];
         }
