@@ -26,7 +26,7 @@ use crate::closed_loop::{canonical, input_mask, joint_state, limited, rk4};
 use crate::controller::LqrController;
 use crate::lqr::{ControlError, Lqr};
 use dpend_analysis::linearize::Input;
-use dpend_ensemble::lanes::{rhs_guarded, rk4_combine, Coeffs, State, LANES};
+use dpend_ensemble::lanes::{axpy, rhs_guarded, rk4_combine, Coeffs, State, LANES};
 use dpend_models::{GeneralizedForces, Pendulum};
 use dpend_ode::System;
 use rayon::prelude::*;
@@ -304,32 +304,6 @@ fn settle_lanes<const COUPLED: bool>(
     result
 }
 
-/// `y + a k` in every lane, as `dpend-ensemble`'s RK4 stages form it.
-#[inline(always)]
-fn axpy(y: &State, a: f64, k: &State) -> State {
-    let mut out = *y;
-    for j in 0..4 {
-        for i in 0..LANES {
-            out[j][i] = dpend_ode::arith::madd(a, k[j][i], out[j][i]);
-        }
-    }
-    out
-}
-
-/// The lane coefficients of `p` (every lane the same pendulum).
-fn coeffs<const COUPLED: bool>(p: &Pendulum) -> Coeffs<COUPLED> {
-    let [j1, j2, k, g1, g2] = p.coefficients();
-    Coeffs {
-        j1: [j1; LANES],
-        j2: [j2; LANES],
-        k: [k; LANES],
-        g1: [g1; LANES],
-        g2: [g2; LANES],
-        det0: [p.det0(); LANES],
-        c0: [p.coupling(); LANES],
-    }
-}
-
 /// The settle times of `lqr` on `p` from each of `starts` (joint states),
 /// in parallel, eight at a time in SIMD lanes: [`settle_time`] per start
 /// (bit for bit), in order.
@@ -347,13 +321,13 @@ pub fn roa_of_starts(
     let c_box = box_cost(lqr, &opts.tolerance);
     let input = lqr.point.input;
     let chunks: Vec<[f64; LANES]> = if p.coupling() == 0.0 {
-        let c = coeffs::<false>(p);
+        let c = Coeffs::<false>::splat(p);
         starts
             .par_chunks(LANES)
             .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))
             .collect()
     } else {
-        let c = coeffs::<true>(p);
+        let c = Coeffs::<true>::splat(p);
         starts
             .par_chunks(LANES)
             .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))

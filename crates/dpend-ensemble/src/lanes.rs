@@ -85,6 +85,21 @@ impl<const COUPLED: bool> Coeffs<COUPLED> {
         det0: [0.0; LANES],
         c0: [0.0; LANES],
     };
+
+    /// Every lane the pendulum `p` (its `Pendulum::rhs` coefficients; `C`
+    /// read only by the coupled lanes).
+    pub fn splat(p: &dpend_models::Pendulum) -> Self {
+        let [j1, j2, k, g1, g2] = p.coefficients();
+        Self {
+            j1: [j1; LANES],
+            j2: [j2; LANES],
+            k: [k; LANES],
+            g1: [g1; LANES],
+            g2: [g2; LANES],
+            det0: [p.det0(); LANES],
+            c0: [p.coupling(); LANES],
+        }
+    }
 }
 
 /// The state of [`LANES`] pendulums: θ1, θ2, p1, p2.
@@ -146,7 +161,7 @@ where
 
 /// `y + a k`, lane by lane (`axpy_n` with one stage).
 #[inline(always)]
-fn axpy(y: &State, a: f64, k: &State) -> State {
+pub fn axpy(y: &State, a: f64, k: &State) -> State {
     let mut out = *y;
     for j in 0..4 {
         for i in 0..LANES {
