@@ -174,21 +174,32 @@ fn control_error(e: ControlError) -> anyhow::Error {
     UsageError(e.to_string()).into()
 }
 
+/// Radians per unit of an angle given in degrees (`--degrees`) or radians.
+fn angle_scale(degrees: bool) -> f64 {
+    if degrees {
+        std::f64::consts::PI / 180.0
+    } else {
+        1.0
+    }
+}
+
 impl DesignArgs {
-    fn target(&self) -> Result<Target, UsageError> {
+    /// The operating point; `--hold` read in degrees with `degrees`.
+    fn target(&self, degrees: bool) -> Result<Target, UsageError> {
         match &self.hold {
             Some(s) => {
                 let v = nums(s, "--hold", 2..=2)?;
-                Ok(Target::Held([v[0], v[1]]))
+                let k = angle_scale(degrees);
+                Ok(Target::Held([v[0] * k, v[1] * k]))
             }
             None => Ok(Target::Equilibrium(self.about.equilibrium())),
         }
     }
 
-    fn design(&self, p: &Pendulum, period: Option<f64>) -> anyhow::Result<Lqr> {
+    fn design(&self, p: &Pendulum, period: Option<f64>, degrees: bool) -> anyhow::Result<Lqr> {
         let q = weight("q", &self.q, 4)?;
         let r = weight("r", &self.r, self.input.count())?;
-        design(p, self.target()?, self.input.input(), &q, &r, period).map_err(control_error)
+        design(p, self.target(degrees)?, self.input.input(), &q, &r, period).map_err(control_error)
     }
 
     fn target_name(&self) -> String {
@@ -276,7 +287,7 @@ pub fn lqr(args: &LqrArgs) -> anyhow::Result<()> {
             return bad(format!("--period {dt}: must be a finite number > 0 (s)"));
         }
     }
-    let lqr = args.design.design(&p, args.period)?;
+    let lqr = args.design.design(&p, args.period, false)?;
     let s = &lqr.solution;
     let inputs = lqr.point.input.names();
     let mut out = String::new();
@@ -541,20 +552,11 @@ impl Setup {
             substeps: args.substeps,
         };
         opts.check().map_err(control_error)?;
-        let scale = if args.degrees {
-            std::f64::consts::PI / 180.0
-        } else {
-            1.0
-        };
-        let mut design = args.design.clone();
-        if let (Some(h), true) = (&design.hold, args.degrees) {
-            let v = nums(h, "--hold", 2..=2)?;
-            design.hold = Some(format!("{},{}", v[0] * scale, v[1] * scale));
-        }
+        let scale = angle_scale(args.degrees);
+        let design = &args.design;
         let lqr = match args.controller {
             ControllerArg::Lqr | ControllerArg::Swingup => {
-                let lqr = design.design(&p, Some(1.0 / args.rate))?;
-                Some(lqr)
+                Some(design.design(&p, Some(1.0 / args.rate), args.degrees)?)
             }
             _ => None,
         };
@@ -576,8 +578,6 @@ impl Setup {
                 _ => [0.0; 4],
             },
         };
-        let mut design_out = args.clone();
-        design_out.design = design;
         Ok(Self {
             pendulum: p,
             plant: Plant {
@@ -587,7 +587,7 @@ impl Setup {
             opts,
             x0,
             lqr,
-            args: design_out,
+            args: args.clone(),
         })
     }
 
@@ -643,11 +643,7 @@ impl Setup {
             ControllerArg::Pd => {
                 let kp = nums(&a.kp, "--kp", 2..=2)?;
                 let kd = nums(&a.kd, "--kd", 2..=2)?;
-                let scale = if a.degrees {
-                    std::f64::consts::PI / 180.0
-                } else {
-                    1.0
-                };
+                let scale = angle_scale(a.degrees);
                 let target = match &a.target {
                     Some(s) => {
                         let v = nums(s, "--target", 2..=2)?;
@@ -1070,7 +1066,7 @@ pub struct RoaArgs {
     /// Row axis, as --x (the same family: both absolute or both joint).
     #[arg(long, value_name = "NAME=FROM:TO:N", allow_hyphen_values = true)]
     pub y: String,
-    /// Read the axes in degrees (angles) and degrees per second.
+    /// Read the axes (angles in degrees, velocities in degrees per second) and --hold in degrees.
     #[arg(long, visible_alias = "deg")]
     pub degrees: bool,
     /// End time of every run, s, > 0.
@@ -1150,11 +1146,7 @@ fn roa_axis(flag: &str, spec: &str, degrees: bool) -> Result<RoaAxisSpec, UsageE
     if !(from.is_finite() && to.is_finite()) || n == 0 || n > 4096 {
         return Err(err());
     }
-    let scale = if degrees {
-        std::f64::consts::PI / 180.0
-    } else {
-        1.0
-    };
+    let scale = angle_scale(degrees);
     Ok(RoaAxisSpec {
         name: name.trim().to_string(),
         index,
@@ -1192,7 +1184,9 @@ pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
             args.rate
         ));
     }
-    let lqr = args.design.design(&p, Some(1.0 / args.rate))?;
+    let lqr = args
+        .design
+        .design(&p, Some(1.0 / args.rate), args.degrees)?;
     if !args.quiet
         && layers
             .forces(&FrictionArgs::default())?
