@@ -257,18 +257,11 @@ pub(crate) fn limited(cmd: [f64; 2], mask: [f64; 2], limit: [f64; 2]) -> [f64; 2
     })
 }
 
-/// One classical RK4 step, the stages `y + a k` formed as dpend-ode's RK4
-/// and the ensemble lanes form them.
+/// One classical RK4 step (dpend-ode's, whose stages the ensemble lanes
+/// form the same way).
+#[inline]
 pub(crate) fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] {
-    let add = |y: &[f64; 4], k: &[f64; 4], a: f64| {
-        [0, 1, 2, 3].map(|i| dpend_ode::arith::madd(a, k[i], y[i]))
-    };
-    let k1 = s.rhs(t, &y);
-    let k2 = s.rhs(t + 0.5 * h, &add(&y, &k1, 0.5 * h));
-    let k3 = s.rhs(t + 0.5 * h, &add(&y, &k2, 0.5 * h));
-    let k4 = s.rhs(t + h, &add(&y, &k3, h));
-    let h6 = h / 6.0;
-    [0, 1, 2, 3].map(|i| dpend_ode::rk4::increment(y[i], k1[i], k2[i], k3[i], k4[i], h6))
+    dpend_ode::rk4::step_from(s, t, &y, &s.rhs(t, &y), h)
 }
 
 /// Run `controller` on `plant` from the joint state `x0`.

@@ -66,9 +66,10 @@ pub fn open_scopes() -> usize {
     OPEN.load(Ordering::Relaxed)
 }
 
-/// `Err(Interrupted { t })` when a stop is requested.
+/// `Err(Interrupted { t })` when a stop is requested (every stepper checks it
+/// once per step; loops that step without a stepper call it themselves).
 #[inline(always)]
-pub(crate) fn check(t: f64) -> Result<(), OdeError> {
+pub fn check(t: f64) -> Result<(), OdeError> {
     if requested() {
         Err(OdeError::Interrupted { t })
     } else {

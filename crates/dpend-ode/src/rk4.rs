@@ -30,6 +30,25 @@ pub fn increment(y: f64, k1: f64, k2: f64, k3: f64, k4: f64, h6: f64) -> f64 {
     madd(h6, ((mid + mid) + k1) + k4, y)
 }
 
+/// One classical RK4 step of size `h` from `(t, y)`, given its first stage
+/// `k1 = f(t, y)`: the new state, formed exactly as [`Rk4`] forms it (three
+/// more evaluations). For loops that change the system between steps (a
+/// held torque, a sampled controller) without a stepper's bookkeeping.
+#[inline]
+pub fn step_from<S: System<N>, const N: usize>(
+    sys: &S,
+    t: f64,
+    y: &[f64; N],
+    k1: &[f64; N],
+    h: f64,
+) -> [f64; N] {
+    let k2 = sys.rhs(t + 0.5 * h, &axpy_n(y, h, [0.5], [k1]));
+    let k3 = sys.rhs(t + 0.5 * h, &axpy_n(y, h, [0.5], [&k2]));
+    let k4 = sys.rhs(t + h, &axpy_n(y, h, [1.0], [&k3]));
+    let h6 = h / 6.0;
+    std::array::from_fn(|i| increment(y[i], k1[i], k2[i], k3[i], k4[i], h6))
+}
+
 /// Fixed-step classical RK4 on `[t0, t_end]` (either direction).
 ///
 /// The steps are `h` each, and the last one is shortened to land exactly on
@@ -128,12 +147,8 @@ impl<S: System<N>, const N: usize> Stepper<N> for Rk4<S, N> {
         let last = self.h * (1.0 + 1e-12) >= remaining;
         let h = if last { remaining } else { self.h };
         let hs = h * self.dir;
-        let (t, y, k1, sys) = (self.t, &self.y, &self.f, &self.sys);
-        let k2 = sys.rhs(t + 0.5 * hs, &axpy_n(y, hs, [0.5], [k1]));
-        let k3 = sys.rhs(t + 0.5 * hs, &axpy_n(y, hs, [0.5], [&k2]));
-        let k4 = sys.rhs(t + hs, &axpy_n(y, hs, [1.0], [&k3]));
-        let h6 = hs / 6.0;
-        let y_new = std::array::from_fn(|i| increment(y[i], k1[i], k2[i], k3[i], k4[i], h6));
+        let (t, sys) = (self.t, &self.sys);
+        let y_new = step_from(sys, t, &self.y, &self.f, hs);
         let t_new = if last { self.t_end } else { t + hs };
         let f_new = sys.rhs(t_new, &y_new);
         self.stats.n_eval += 4;

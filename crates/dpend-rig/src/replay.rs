@@ -47,7 +47,7 @@
 use crate::error::RigError;
 use crate::log::{Log, Signals, TorqueSource};
 use dpend_models::{FrictionLaw, GeneralizedForces, Pendulum, RigParams};
-use dpend_ode::{Dopri5, Dopri5Options, OdeError, Rk4, Stats, Stepper};
+use dpend_ode::{Dopri5, Dopri5Options, OdeError, Stats, Stepper, System};
 
 /// How the torque between two log rows is formed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -514,11 +514,14 @@ pub fn replay_signals(
         };
         match dopri {
             None => {
-                let mut st = Rk4::new(sys, t0, y, t1, t1 - t0).map_err(blew_up)?;
-                st.step().map_err(blew_up)?;
-                stats.n_eval += st.stats().n_eval;
-                stats.n_accept += st.stats().n_accept;
-                y = *st.y();
+                // One RK4 step over the interval (dpend-ode's step, without a
+                // stepper: a new one per interval would also evaluate the
+                // end point, which the next interval's torque makes stale).
+                dpend_ode::interrupt::check(t0).map_err(blew_up)?;
+                let k1 = sys.rhs(t0, &y);
+                y = dpend_ode::rk4::step_from(&sys, t0, &y, &k1, t1 - t0);
+                stats.n_eval += 4;
+                stats.n_accept += 1;
             }
             Some(o) => {
                 let o = Dopri5Options { h0: h_next, ..o };
