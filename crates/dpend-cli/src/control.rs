@@ -1169,6 +1169,15 @@ pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
             "--x and --y must both be absolute (theta, omega) or both joint (q, q_dot) coordinates",
         );
     }
+    if ax.n * ay.n > dpend_control::roa::MAX_STARTS {
+        return bad(format!(
+            "--x × --y = {} × {} starts; a map may have at most 2048² = {} (they are held in \
+             memory): lower the counts",
+            ax.n,
+            ay.n,
+            dpend_control::roa::MAX_STARTS
+        ));
+    }
     if ax.index == ay.index {
         return bad(format!(
             "--x and --y are both {}: give two coordinates",

@@ -232,6 +232,7 @@ fn bad_input_exits_2_and_writes_nothing() {
         (&["--start", "1,2"], "--start"),
         (&["--elbow-torque", "constant:1"], "drives the joints"),
         (&["--substeps", "0"], "substeps"),
+        (&["--t-end", "5000"], "2·10⁶ samples"),
     ];
     for (args, msg) in cases {
         dpend()
@@ -309,6 +310,7 @@ fn roa_map_npy_side_file_and_picture() {
         ("q1=0:1:4", "q1=0:1:4", "give two coordinates"),
         ("q3=0:1:4", "q1=0:1:4", "NAME=FROM:TO:N"),
         ("q1=0:1:0", "q2=0:1:4", "NAME=FROM:TO:N"),
+        ("q1=0:1:4096", "q2=0:1:4096", "at most 2048²"),
     ] {
         dpend()
             .args(["control", "roa", "--x", x, "--y", y])

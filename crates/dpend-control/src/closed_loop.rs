@@ -23,6 +23,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
+/// The most samples one run may have (its [`Trace`] is held in memory).
+pub const MAX_SAMPLES: usize = 2_000_000;
+
 /// Measurement and actuation noise: standard deviations.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Noise {
@@ -92,11 +95,13 @@ impl LoopOptions {
         if !(self.rate.is_finite() && self.rate > 0.0) {
             return bad("rate", self.rate, "must be a finite number > 0 (Hz)");
         }
-        if self.rate * self.t_end > 1e8 {
+        // A trace holds ~130 bytes a sample: 2·10⁶ samples are ~260 MB.
+        if self.rate * self.t_end > MAX_SAMPLES as f64 {
             return bad(
                 "rate",
                 self.rate,
-                "gives more than 10⁸ samples over the run; lower the rate or the end time",
+                "gives more than 2·10⁶ samples over the run (the trace is held in memory, \
+                 about 130 bytes a sample); lower the rate or the end time",
             );
         }
         if self.input == Input::None {

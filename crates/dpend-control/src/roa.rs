@@ -31,6 +31,9 @@ use dpend_models::{GeneralizedForces, Pendulum};
 use dpend_ode::System;
 use rayon::prelude::*;
 
+/// The most starts one map may have (each holds 40 bytes while it runs).
+pub const MAX_STARTS: usize = 1 << 22;
+
 /// A grid axis over one state component's offset from the target.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoaAxis {
@@ -317,6 +320,13 @@ pub fn roa_of_starts(
     opts: &RoaOptions,
 ) -> Result<Vec<f64>, ControlError> {
     check_options(opts)?;
+    if starts.len() > MAX_STARTS {
+        return Err(ControlError::Invalid {
+            field: "starts",
+            value: starts.len().to_string(),
+            allowed: format!("at most {MAX_STARTS}"),
+        });
+    }
     let ctl = LqrController::new(lqr);
     let c_box = box_cost(lqr, &opts.tolerance);
     let input = lqr.point.input;
@@ -373,6 +383,13 @@ pub fn roa_map(
                 "needs finite ends and 1..=65536 points",
             );
         }
+    }
+    if x.n * y.n > MAX_STARTS {
+        return bad(
+            "y",
+            format!("{} × {} starts", x.n, y.n),
+            "the grid may have at most 2048² = 4194304 starts",
+        );
     }
     if x.component == y.component {
         return bad(
