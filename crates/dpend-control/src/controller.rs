@@ -57,6 +57,30 @@ impl LqrController {
         }
     }
 
+    /// The target state `x*`.
+    #[inline]
+    pub fn target(&self) -> [f64; 4] {
+        self.x0
+    }
+
+    /// The Riccati solution `S` (the cost to go is `eᵀ S e`).
+    #[inline]
+    pub fn cost_matrix(&self) -> &[[f64; 4]; 4] {
+        &self.s
+    }
+
+    /// The holding torques `u*`, the gain rows of `K` and their number `m`.
+    #[inline]
+    pub fn gains(&self) -> ([f64; 2], [[f64; 4]; 2], usize) {
+        (self.u0, self.k, self.m)
+    }
+
+    /// The input set the gains drive.
+    #[inline]
+    pub fn input(&self) -> Input {
+        self.input
+    }
+
     /// The state error `x − x*`, angles wrapped.
     #[inline]
     pub fn error(&self, x: &[f64; 4]) -> [f64; 4] {

@@ -46,11 +46,43 @@ pub enum Target {
     Held([f64; 2]),
 }
 
-/// Wrap an angle into (−π, π].
+/// Largest |angle| that [`wrap_reduced`] reduces exactly (2⁴⁰ rad).
+pub const WRAP_EXACT: f64 = 1_099_511_627_776.0;
+
+/// Wrap an angle into (−π, π] (π and 2π as `f64` has them): `a − 2π n`
+/// with the integer `n` that puts it there, computed exactly (one fused
+/// multiply-add, no rounding) for |a| <= [`WRAP_EXACT`]; beyond, by an exact
+/// remainder (then rounded once more by the shift to (−π, π]). An angle
+/// already inside is returned as it is.
+#[inline]
 pub fn wrap(a: f64) -> f64 {
+    if a.abs() <= WRAP_EXACT {
+        return wrap_reduced(a);
+    }
     let w = (a + PI).rem_euclid(TAU) - PI;
     if w == -PI {
         PI
+    } else {
+        w
+    }
+}
+
+/// [`wrap`] for |a| <= [`WRAP_EXACT`] (NaN stays NaN), branch-free so that
+/// it vectorises: `n = round(a / 2π)` is the right integer or one off (the
+/// quotient's error is below 2⁻¹⁵), and `a − 2π n` is exact — a multiple
+/// of ulp(2π) = 2⁻⁵⁰ below 4 in magnitude fits in 53 bits — so one fused
+/// multiply-add gives it without rounding; the neighbours n ± 1 fix the
+/// off-by-one case.
+#[inline(always)]
+pub fn wrap_reduced(a: f64) -> f64 {
+    let n = (a / TAU).round();
+    let w = (-n).mul_add(TAU, a);
+    let above = (-(n + 1.0)).mul_add(TAU, a);
+    let below = (-(n - 1.0)).mul_add(TAU, a);
+    if w > PI {
+        above
+    } else if w <= -PI {
+        below
     } else {
         w
     }
@@ -250,4 +282,58 @@ pub fn design(
         period,
         solution,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A splitmix64 stream of uniform numbers in [0, 1).
+    fn uniform(state: &mut u64) -> f64 {
+        *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = *state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    #[test]
+    fn wrap_is_exact_and_in_range() {
+        let mut st = 7;
+        for i in 0..200_000 {
+            // Magnitudes from 1e-20 to 2^40, both signs.
+            let mag = 10f64.powf(-20.0 + 32.0 * uniform(&mut st)).min(WRAP_EXACT);
+            let a = if i % 2 == 0 { mag } else { -mag };
+            let w = wrap(a);
+            assert!(w > -PI && w <= PI, "wrap({a}) = {w}");
+            // a − w is an integer multiple n of 2π, exactly: n 2π + w rounds
+            // back to a, and n is within 1e-3 of an integer.
+            let n = ((a - w) / TAU).round();
+            assert!(((a - w) / TAU - n).abs() < 1e-3, "wrap({a}) = {w}");
+            assert_eq!(n.mul_add(TAU, w), a, "wrap({a}) = {w}: not exact");
+            // Against the remainder: the same angle to the rounding of a + π.
+            let r = (a + PI).rem_euclid(TAU) - PI;
+            let d = (w - r)
+                .abs()
+                .min((w - r - TAU).abs())
+                .min((w - r + TAU).abs());
+            assert!(
+                d <= 2.0 * (a.abs() + PI) * f64::EPSILON,
+                "wrap({a}) = {w}, remainder {r}"
+            );
+        }
+        // Inside (−π, π]: the angle itself; the ends.
+        for a in [1e-300, -1e-20, 3.0, -3.0, PI] {
+            assert_eq!(wrap(a).to_bits(), a.to_bits());
+        }
+        assert_eq!(wrap(0.0), 0.0);
+        assert_eq!(wrap(-0.0), 0.0);
+        assert_eq!(wrap(-PI), PI);
+        assert_eq!(wrap(TAU), 0.0);
+        assert_eq!(wrap(3.0 * PI), PI);
+        assert_eq!(wrap(-3.0 * PI), PI);
+        assert!(wrap(f64::NAN).is_nan() && wrap(f64::INFINITY).is_nan());
+        let big = wrap(1e300);
+        assert!(big > -PI && big <= PI);
+    }
 }

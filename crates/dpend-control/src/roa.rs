@@ -19,15 +19,19 @@
 //! The loop is specialised for linear state feedback `u = u* − K e` (the
 //! LQR), without noise or delay, and runs eight starts at once in the SIMD
 //! lanes of `dpend-ensemble` (its right-hand side plus each lane's held
-//! torque), bit for bit the scalar [`settle_time`]: one RK4 step per sample
-//! by default.
+//! torque; the control law too is computed lane-wise), bit for bit the
+//! scalar [`settle_time`]: one RK4 step per sample by default. A lane whose
+//! run ends takes the next start of its block at once (each lane keeps its
+//! own sample clock), so a chunk never waits for its slowest start.
 
 use crate::closed_loop::{canonical, input_mask, joint_state, limited, rk4};
 use crate::controller::LqrController;
+use crate::lqr::{wrap, wrap_reduced, WRAP_EXACT};
 use crate::lqr::{ControlError, Lqr};
 use dpend_analysis::linearize::Input;
-use dpend_ensemble::lanes::{axpy, rhs_guarded, rk4_combine, Coeffs, State, LANES};
+use dpend_ensemble::lanes::{rhs_guarded, Coeffs, State, LANES, V};
 use dpend_models::{GeneralizedForces, Pendulum};
+use dpend_ode::arith::madd;
 use dpend_ode::System;
 use rayon::prelude::*;
 
@@ -209,85 +213,219 @@ pub fn box_cost(lqr: &Lqr, tol: &[f64; 4]) -> f64 {
         .min(f64::MAX)
 }
 
-/// Eight runs at once in the SIMD lanes of `dpend-ensemble` (its
-/// right-hand side, bit for bit `Pendulum::rhs`, plus each lane's held
-/// torque as generalised forces): bit for bit [`settle_time`] per lane.
-fn settle_lanes<const COUPLED: bool>(
+/// `LqrController`'s law lane by lane: the same operations per lane as
+/// [`LqrController::error`], [`LqrController::cost_of_error`],
+/// [`LqrController::torque_of_error`] and [`limited`], written as loops
+/// over the lanes so that they vectorise.
+struct LaneLaw<'a> {
+    ctl: &'a LqrController,
+    mask: [f64; 2],
+    limit: [f64; 2],
+}
+
+impl LaneLaw<'_> {
+    /// The state errors, angles wrapped as [`wrap`] wraps them (its
+    /// branch-free exact reduction lane-wise; the general path for a lane
+    /// beyond [`WRAP_EXACT`]).
+    #[inline(always)]
+    fn error(&self, x: &State) -> State {
+        let x0 = self.ctl.target();
+        let mut e = [[0.0; LANES]; 4];
+        for j in 0..4 {
+            for l in 0..LANES {
+                e[j][l] = x[j][l] - x0[j];
+            }
+        }
+        for ej in e.iter_mut().take(2) {
+            let mut far = [false; LANES];
+            for l in 0..LANES {
+                far[l] = ej[l].abs() > WRAP_EXACT;
+            }
+            if far.iter().any(|f| *f) {
+                for v in ej.iter_mut() {
+                    *v = wrap(*v);
+                }
+            } else {
+                for v in ej.iter_mut() {
+                    *v = wrap_reduced(*v);
+                }
+            }
+        }
+        e
+    }
+
+    /// `eᵀ S e` per lane.
+    #[inline(always)]
+    fn cost(&self, e: &State) -> V {
+        let s = self.ctl.cost_matrix();
+        let mut c = [0.0; LANES];
+        for i in 0..4 {
+            for j in 0..4 {
+                let sij = s[i][j];
+                for l in 0..LANES {
+                    c[l] += e[i][l] * sij * e[j][l];
+                }
+            }
+        }
+        c
+    }
+
+    /// The limited joint torques `[τ1, τ2]` per lane.
+    #[inline(always)]
+    fn torque(&self, e: &State) -> [V; 2] {
+        let (u0, k, m) = self.ctl.gains();
+        let mut u = [[0.0; LANES]; 2];
+        for i in 0..m {
+            let row = k[i];
+            for l in 0..LANES {
+                u[i][l] = u0[i]
+                    - (row[0] * e[0][l] + row[1] * e[1][l] + row[2] * e[2][l] + row[3] * e[3][l]);
+            }
+        }
+        // `OperatingPoint::torques`: the m inputs onto the two joints.
+        let cmd = match self.ctl.input() {
+            Input::Shoulder => [u[0], [0.0; LANES]],
+            Input::Elbow => [[0.0; LANES], u[0]],
+            _ => u,
+        };
+        let mut tau = [[0.0; LANES]; 2];
+        for j in 0..2 {
+            for l in 0..LANES {
+                let c = if cmd[j][l].is_finite() {
+                    cmd[j][l] * self.mask[j]
+                } else {
+                    0.0
+                };
+                tau[j][l] = c.clamp(-self.limit[j], self.limit[j]);
+            }
+        }
+        tau
+    }
+}
+
+/// The starts of `starts` run [`LANES`] at a time in the SIMD lanes of
+/// `dpend-ensemble` (its right-hand side, bit for bit `Pendulum::rhs`,
+/// plus each lane's held torque as generalised forces): bit for bit
+/// [`settle_time`] per start. A lane whose run ends takes the next start at
+/// once, each lane on its own sample clock, so no lane idles while a slow
+/// neighbour finishes.
+fn settle_block<const COUPLED: bool>(
     p: &Pendulum,
     c: &Coeffs<COUPLED>,
-    lqr: &LqrController,
-    input: Input,
+    ctl: &LqrController,
     starts: &[[f64; 4]],
     opts: &RoaOptions,
     c_box: f64,
-) -> [f64; LANES] {
+) -> Vec<f64> {
+    const IDLE: usize = usize::MAX;
     let settle = opts.settle * c_box;
-    let used = starts.len().min(LANES);
-    let mut y: State = [[0.0; LANES]; 4];
-    for l in 0..LANES {
-        // Unused lanes repeat the first start (their results are dropped).
-        let yl = canonical(p, &starts[l.min(used - 1)]);
-        for j in 0..4 {
-            y[j][l] = yl[j];
-        }
-    }
-    let mask = input_mask(input);
+    let law = LaneLaw {
+        ctl,
+        mask: input_mask(ctl.input()),
+        limit: opts.torque_limit,
+    };
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
-    let mut entered: [Option<f64>; LANES] = [None; LANES];
-    let mut result = [f64::NAN; LANES];
-    let mut done = [false; LANES];
-    for l in used..LANES {
-        done[l] = true;
-    }
+    let mut out = vec![f64::NAN; starts.len()];
+    let mut next = 0;
+    let mut who = [IDLE; LANES];
+    // Sample counters as f64 (exact integers: `k as f64` of the scalar
+    // loop) and entry times (NaN: not in the box).
+    let last = n as f64;
+    let mut k = [0.0; LANES];
+    let mut entered = [f64::NAN; LANES];
+    let mut y: State = [[0.0; LANES]; 4];
     let scalar = |_: usize, yl: &[f64; 4]| p.rhs(0.0, yl);
-    let plus = |f: &mut State, q: &[[f64; LANES]; 2]| {
+    let plus = |f: &mut State, q: &[V; 2]| {
         for l in 0..LANES {
             f[2][l] += q[0][l];
             f[3][l] += q[1][l];
         }
     };
-    for k in 0..=n {
-        let t = k as f64 * period;
-        let f0 = rhs_guarded(c, &y, &scalar);
-        let mut q = [[0.0; LANES]; 2];
+    loop {
         for l in 0..LANES {
-            if done[l] {
-                continue;
+            if who[l] == IDLE && next < starts.len() {
+                let yl = canonical(p, &starts[next]);
+                for j in 0..4 {
+                    y[j][l] = yl[j];
+                }
+                who[l] = next;
+                k[l] = 0.0;
+                entered[l] = f64::NAN;
+                next += 1;
             }
-            let x = [y[0][l], y[1][l] - y[0][l], f0[0][l], f0[1][l] - f0[0][l]];
-            if !x.iter().all(|v| v.is_finite()) {
-                done[l] = true;
-                continue;
-            }
-            let e = lqr.error(&x);
-            let inside = e
-                .iter()
-                .zip(&opts.tolerance)
-                .all(|(e, tol)| e.abs() <= *tol);
-            match (inside, entered[l]) {
-                (true, None) => entered[l] = Some(t),
-                (false, Some(_)) => entered[l] = None,
-                _ => {}
-            }
-            if inside && lqr.cost_of_error(&e) < settle {
-                result[l] = entered[l].unwrap_or(t);
-                done[l] = true;
-                continue;
-            }
-            if k == n {
-                result[l] = entered[l].unwrap_or(f64::NAN);
-                done[l] = true;
-                continue;
-            }
-            let tau = limited(lqr.torque_of_error(&e), mask, opts.torque_limit);
-            q[0][l] = tau[0] - tau[1];
-            q[1][l] = tau[1];
         }
-        if done.iter().all(|d| *d) {
+        if who.iter().all(|w| *w == IDLE) {
             break;
         }
-        let h = ((k + 1) as f64 * period - t) / opts.substeps as f64;
+        let f0 = rhs_guarded(c, &y, &scalar);
+        // The joint state (the velocities are the right-hand side's first
+        // two components, as `Pendulum::velocities` forms them).
+        let mut x = [[0.0; LANES]; 4];
+        for l in 0..LANES {
+            x[0][l] = y[0][l];
+            x[1][l] = y[1][l] - y[0][l];
+            x[2][l] = f0[0][l];
+            x[3][l] = f0[1][l] - f0[0][l];
+        }
+        let e = law.error(&x);
+        let cost = law.cost(&e);
+        let q = {
+            let tau = law.torque(&e);
+            let mut q = [[0.0; LANES]; 2];
+            for l in 0..LANES {
+                q[0][l] = tau[0][l] - tau[1][l];
+                q[1][l] = tau[1][l];
+            }
+            q
+        };
+        // Lane-wise: the sample time, the goal-box test, the time the run
+        // entered the box (NaN while outside) and whether the run ends here.
+        let mut t = [0.0; LANES];
+        let mut ends = [false; LANES];
+        for l in 0..LANES {
+            t[l] = k[l] * period;
+            let finite = x[0][l].is_finite()
+                & x[1][l].is_finite()
+                & x[2][l].is_finite()
+                & x[3][l].is_finite();
+            let inside = finite
+                & (e[0][l].abs() <= opts.tolerance[0])
+                & (e[1][l].abs() <= opts.tolerance[1])
+                & (e[2][l].abs() <= opts.tolerance[2])
+                & (e[3][l].abs() <= opts.tolerance[3]);
+            entered[l] = if !inside {
+                f64::NAN
+            } else if entered[l].is_nan() {
+                t[l]
+            } else {
+                entered[l]
+            };
+            ends[l] = !finite | (inside & (cost[l] < settle)) | (k[l] == last);
+        }
+        for l in 0..LANES {
+            if ends[l] && who[l] != IDLE {
+                // Not finite: NaN (entered is NaN then); settled: the entry
+                // time; at the end: the entry time or NaN.
+                out[who[l]] = entered[l];
+                who[l] = IDLE;
+            }
+        }
+        // The sample grid exactly as the general loop steps it; ended and
+        // idle lanes step with h = 0 (their state stays put until refilled).
+        let mut h = [0.0; LANES];
+        for l in 0..LANES {
+            let hl = (k[l] + 1.0) * period - t[l];
+            let hl = if opts.substeps == 1 {
+                hl
+            } else {
+                hl / opts.substeps as f64
+            };
+            let run = who[l] != IDLE;
+            h[l] = if run { hl } else { 0.0 };
+            k[l] += if run { 1.0 } else { 0.0 };
+        }
+        // Ended lanes step with h = 0 (their state stays put until refilled).
         for s in 0..opts.substeps {
             let mut k1 = if s == 0 {
                 f0
@@ -295,16 +433,49 @@ fn settle_lanes<const COUPLED: bool>(
                 rhs_guarded(c, &y, &scalar)
             };
             plus(&mut k1, &q);
-            let mut k2 = rhs_guarded(c, &axpy(&y, 0.5 * h, &k1), &scalar);
+            let mut k2 = rhs_guarded(c, &axpy_lanes(&y, &half(&h), &k1), &scalar);
             plus(&mut k2, &q);
-            let mut k3 = rhs_guarded(c, &axpy(&y, 0.5 * h, &k2), &scalar);
+            let mut k3 = rhs_guarded(c, &axpy_lanes(&y, &half(&h), &k2), &scalar);
             plus(&mut k3, &q);
-            let mut k4 = rhs_guarded(c, &axpy(&y, h, &k3), &scalar);
+            let mut k4 = rhs_guarded(c, &axpy_lanes(&y, &h, &k3), &scalar);
             plus(&mut k4, &q);
-            y = rk4_combine(&y, &k1, &k2, &k3, &k4, h);
+            y = rk4_combine_lanes(&y, &k1, &k2, &k3, &k4, &h);
         }
     }
-    result
+    out
+}
+
+/// `0.5 h` per lane.
+#[inline(always)]
+fn half(h: &V) -> V {
+    h.map(|h| 0.5 * h)
+}
+
+/// `y + a k` with a step per lane (`dpend_ensemble::lanes::axpy`'s
+/// operations).
+#[inline(always)]
+fn axpy_lanes(y: &State, a: &V, k: &State) -> State {
+    let mut out = *y;
+    for j in 0..4 {
+        for l in 0..LANES {
+            out[j][l] = madd(a[l], k[j][l], out[j][l]);
+        }
+    }
+    out
+}
+
+/// `dpend_ensemble::lanes::rk4_combine` with a step per lane.
+#[inline(always)]
+fn rk4_combine_lanes(y: &State, k1: &State, k2: &State, k3: &State, k4: &State, h: &V) -> State {
+    let mut out = *y;
+    for l in 0..LANES {
+        let h6 = h[l] / 6.0;
+        for j in 0..4 {
+            out[j][l] =
+                dpend_ode::rk4::increment(out[j][l], k1[j][l], k2[j][l], k3[j][l], k4[j][l], h6);
+        }
+    }
+    out
 }
 
 /// The settle times of `lqr` on `p` from each of `starts` (joint states),
@@ -329,26 +500,25 @@ pub fn roa_of_starts(
     }
     let ctl = LqrController::new(lqr);
     let c_box = box_cost(lqr, &opts.tolerance);
-    let input = lqr.point.input;
-    let chunks: Vec<[f64; LANES]> = if p.coupling() == 0.0 {
+    // Blocks of starts for rayon's threads; within a block the lanes refill.
+    let block = starts
+        .len()
+        .div_ceil(rayon::current_num_threads() * 16)
+        .clamp(4 * LANES, 4096);
+    let blocks: Vec<Vec<f64>> = if p.coupling() == 0.0 {
         let c = Coeffs::<false>::splat(p);
         starts
-            .par_chunks(LANES)
-            .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))
+            .par_chunks(block)
+            .map(|b| settle_block(p, &c, &ctl, b, opts, c_box))
             .collect()
     } else {
         let c = Coeffs::<true>::splat(p);
         starts
-            .par_chunks(LANES)
-            .map(|ch| settle_lanes(p, &c, &ctl, input, ch, opts, c_box))
+            .par_chunks(block)
+            .map(|b| settle_block(p, &c, &ctl, b, opts, c_box))
             .collect()
     };
-    Ok(chunks
-        .iter()
-        .flatten()
-        .copied()
-        .take(starts.len())
-        .collect())
+    Ok(blocks.concat())
 }
 
 /// The region-of-attraction map of `lqr` on `p` (the plant, which may differ

@@ -223,35 +223,38 @@ fn the_lanes_are_the_scalar_loop_bit_for_bit() {
             Some(0.002),
         )
         .unwrap();
-        let opts = RoaOptions {
-            t_end: 2.0,
-            torque_limit: [3.0, 3.0],
-            substeps: 2,
-            ..RoaOptions::default()
-        };
-        // 21 starts: two full chunks of eight and a partial one.
-        let starts: Vec<[f64; 4]> = (0..21)
-            .map(|k| {
-                let a = k as f64 / 20.0 - 0.5;
-                [std::f64::consts::PI + 0.6 * a, -0.8 * a, 0.5 * a, 0.0]
-            })
-            .collect();
-        let lanes = dpend_control::roa_of_starts(&p, &lqr, &starts, &opts).unwrap();
-        let ctl = LqrController::new(&lqr);
-        let c_box = box_cost(&lqr, &opts.tolerance);
-        let (mut caught, mut lost) = (0, 0);
-        for (s, got) in starts.iter().zip(&lanes) {
-            let want = settle_time(&p, &ctl, Input::Elbow, *s, &opts, c_box);
-            assert!(
-                got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
-                "{s:?}: {got} vs {want}"
-            );
-            if got.is_nan() {
-                lost += 1
-            } else {
-                caught += 1
+        for substeps in [1, 2] {
+            let opts = RoaOptions {
+                t_end: 2.0,
+                torque_limit: [3.0, 3.0],
+                substeps,
+                ..RoaOptions::default()
+            };
+            // 75 starts: more than a block of 32 (the lanes refill as runs
+            // of different lengths end) and a partial chunk of eight.
+            let starts: Vec<[f64; 4]> = (0..75)
+                .map(|k| {
+                    let a = k as f64 / 74.0 - 0.5;
+                    [std::f64::consts::PI + 0.6 * a, -0.8 * a, 0.5 * a, 0.0]
+                })
+                .collect();
+            let lanes = dpend_control::roa_of_starts(&p, &lqr, &starts, &opts).unwrap();
+            let ctl = LqrController::new(&lqr);
+            let c_box = box_cost(&lqr, &opts.tolerance);
+            let (mut caught, mut lost) = (0, 0);
+            for (s, got) in starts.iter().zip(&lanes) {
+                let want = settle_time(&p, &ctl, Input::Elbow, *s, &opts, c_box);
+                assert!(
+                    got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan()),
+                    "{s:?}: {got} vs {want}"
+                );
+                if got.is_nan() {
+                    lost += 1
+                } else {
+                    caught += 1
+                }
             }
+            assert!(caught > 0 && lost > 0, "caught {caught}, lost {lost}");
         }
-        assert!(caught > 0 && lost > 0, "caught {caught}, lost {lost}");
     }
 }
