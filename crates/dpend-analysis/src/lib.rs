@@ -25,6 +25,7 @@ pub mod lyapunov;
 pub mod poincare;
 pub mod solver;
 pub mod spectrum;
+pub mod zero_one;
 
 pub use error::AnalysisError;
 pub use solver::{Integrator, Method};

@@ -54,6 +54,14 @@ pub enum Command {
     /// JSON summary and on stderr.
     #[command(allow_negative_numbers = true)]
     Lyapunov(crate::lyapunov::LyapunovArgs),
+    /// Fast chaos indicators of one orbit: MEGNO, the fast Lyapunov indicator, SALI, GALI_2..4, and the 0–1 test.
+    ///
+    /// Output rows: t, megno, mean_megno, ln_norm, fli, sali, gali2, gali3,
+    /// gali4 every --tau; the final values, the times SALI and GALI fell
+    /// below --floor and the 0–1 test's K are in the JSON summary and on
+    /// stderr.
+    #[command(allow_negative_numbers = true)]
+    Indicators(crate::indicators::IndicatorsArgs),
     /// Periodic, quasi-periodic or chaotic? The verdict and the evidence (Lyapunov exponent, Poincaré section, spectrum).
     #[command(allow_negative_numbers = true)]
     Classify(crate::classify::ClassifyArgs),

@@ -22,6 +22,7 @@ pub mod cli;
 pub mod control;
 pub mod error;
 pub mod identify;
+pub mod indicators;
 pub mod linearize;
 pub mod lyapunov;
 pub mod map;
@@ -112,6 +113,7 @@ pub fn main() -> ExitCode {
         cli::Command::Simulate(args) => simulate::simulate(args),
         cli::Command::Poincare(args) => poincare::poincare(args),
         cli::Command::Lyapunov(args) => lyapunov::lyapunov(args),
+        cli::Command::Indicators(args) => indicators::run(args),
         cli::Command::Classify(args) => classify::run(args),
         cli::Command::Linearize(args) => linearize::linearize(args),
         cli::Command::Linerr(args) => linearize::linerr(args),

@@ -72,11 +72,15 @@
 //! ```
 
 mod benettin;
+mod indicators;
 mod separation;
 mod spectrum;
 mod tangent;
 
 pub use benettin::{largest_exponent, BenettinOptions, LargestExponent};
+pub use indicators::{
+    gali_of, indicators, random_frame, sali_of, IndicatorOptions, IndicatorSample, Indicators,
+};
 pub use separation::{separation, FitRange, Separation, SeparationFit, SeparationOptions};
 pub use spectrum::{
     orthonormalize, spectrum, spectrum_generic, spectrum_split, Spectrum, SpectrumOptions,
