@@ -23,6 +23,16 @@ pub enum AnalysisError {
     /// The model description is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
+    /// An iteration (Newton's, for a periodic orbit) did not converge.
+    #[error("{what} (after {iterations} iterations, residual {residual:e})")]
+    NotConverged {
+        /// What failed, in words.
+        what: &'static str,
+        /// Iterations done.
+        iterations: usize,
+        /// The last residual.
+        residual: f64,
+    },
 }
 
 pub(crate) fn invalid<T>(

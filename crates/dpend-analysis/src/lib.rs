@@ -22,6 +22,7 @@ pub mod classify;
 pub mod error;
 pub mod linearize;
 pub mod lyapunov;
+pub mod orbits;
 pub mod poincare;
 pub mod solver;
 pub mod spectrum;

@@ -59,6 +59,10 @@ pub fn analysis(py: Python<'_>, e: AnalysisError) -> PyErr {
         AnalysisError::Ode(o) => ode(py, o),
         AnalysisError::Model(m) => model(m),
         other @ AnalysisError::InvalidOption { .. } => value_error(other.to_string()),
+        // A Newton iteration that did not converge is a runtime failure.
+        other @ AnalysisError::NotConverged { .. } => {
+            integration_error(py, other.to_string(), None)
+        }
     }
 }
 
