@@ -75,8 +75,12 @@ pub enum Command {
     /// Animate the pendulum (or an ensemble of close starts) to GIF, or MP4/WebM with ffmpeg.
     #[command(allow_negative_numbers = true)]
     Animate(crate::plot::AnimateArgs),
-    /// A map over a grid of starts or parameters (flip time, FTLE, energy error, final state), or a fixed-energy Poincaré map (the first K section crossings of seeds on the section), to NPY + JSON.
+    /// A map over a grid of starts or parameters (flip time, FTLE, energy error, final state), a fixed-energy Poincaré map (the first K section crossings of seeds on the section), or an LQR's region of attraction (`dpend map roa`), to NPY + JSON.
     #[command(allow_negative_numbers = true)]
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    // clap leaves the group of a struct with flattened parts empty; a map
+    // kind's own arguments tell that it was given (its `Option` is `Some`).
+    #[command(mut_group("MapArgs", |g| g.args(["kind", "x", "y", "output", "png", "shard"])))]
     #[command(mut_arg("t_end", |a| a.help("End time of every member, s, > 0 [default: 10, and 1000 for `dpend map poincare`].")))]
     #[command(mut_arg("dt", |a| a.hide(true)))]
     #[command(mut_arg("method", |a| a.help("Integrator: rk4, gauss4 (gl4) or dopri5 [default: rk4].").hide_possible_values(true)))]
@@ -85,7 +89,7 @@ pub enum Command {
     #[command(mut_arg("step", |a| a.help("Fixed step of rk4 and gauss4, s, > 0 [default: 1e-2].")))]
     #[command(mut_arg("h_max", |a| a.hide(true)))]
     #[command(mut_arg("max_steps", |a| a.hide(true)))]
-    Map(crate::map::MapArgs),
+    Map(crate::map::MapCommand),
     /// Replay a rig's measured torques through its model from the log's first state: simulated beside measured angles (CSV/JSON), the error table, --png (docs/rig.md).
     #[command(allow_negative_numbers = true)]
     Replay(crate::replay::ReplayArgs),

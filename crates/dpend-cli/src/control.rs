@@ -36,7 +36,7 @@ pub enum ControlCommand {
     /// Success rates of a controller under model error, noise and delay, over ensembles of runs.
     #[command(allow_negative_numbers = true)]
     Robustness(RobustnessArgs),
-    /// Region of attraction of an LQR: for each start of a grid, the time from which the closed loop stays in the goal box (NPY + JSON, --png).
+    /// Region of attraction of an LQR: for each start of a grid, the time from which the closed loop stays in the goal box (NPY + JSON, --png); the same command as `dpend map roa`.
     #[command(allow_negative_numbers = true)]
     Roa(RoaArgs),
 }
@@ -697,8 +697,11 @@ impl Setup {
     }
 }
 
-/// The columns of a closed-loop trajectory.
-pub const COLUMNS: [&str; 16] = [
+/// The columns of a closed-loop trajectory. `lqr` is 1 where the LQR is in
+/// charge (the handover of a swing-up is where it turns 1 for good);
+/// `tau1_limit` and `tau2_limit` are the most torque each joint can get, N m
+/// (`inf`: no limit; 0: the joint is not driven), the same on every row.
+pub const COLUMNS: [&str; 18] = [
     "t",
     "q1",
     "q2",
@@ -715,9 +718,23 @@ pub const COLUMNS: [&str; 16] = [
     "energy",
     "lqr",
     "tip_height",
+    "tau1_limit",
+    "tau2_limit",
 ];
 
-fn csv(tr: &Trace, p: &Pendulum) -> String {
+/// The most torque each joint of the loop can get, N m: its limit where it
+/// is driven (infinite without one), 0 where it is not.
+pub fn joint_limits(opts: &LoopOptions) -> [f64; 2] {
+    let driven = match opts.input {
+        Input::Shoulder => [true, false],
+        Input::Elbow => [false, true],
+        Input::None => [false, false],
+        _ => [true, true],
+    };
+    [0, 1].map(|j| if driven[j] { opts.torque_limit[j] } else { 0.0 })
+}
+
+fn csv(tr: &Trace, p: &Pendulum, limits: [f64; 2]) -> String {
     let mut s = String::with_capacity(tr.t.len() * 200);
     let _ = writeln!(s, "{}", COLUMNS.join(","));
     for k in 0..tr.t.len() {
@@ -741,13 +758,22 @@ fn csv(tr: &Trace, p: &Pendulum) -> String {
         let line: Vec<String> = vals.iter().map(|v| format!("{v}")).collect();
         let _ = writeln!(
             s,
-            "{},{},{}",
+            "{},{},{},{},{}",
             line.join(","),
             u8::from(tr.mode[k] == "lqr"),
-            dpend_control::metrics::tip_height(p, &x)
+            dpend_control::metrics::tip_height(p, &x),
+            limits[0],
+            limits[1]
         );
     }
     s
+}
+
+/// When the LQR takes over for good (a swing-up's handover; the figure's
+/// definition, `dpend_plot::ControlPlot::handover`).
+fn lqr_from(tr: &Trace) -> Option<f64> {
+    let lqr: Vec<bool> = tr.mode.iter().map(|m| *m == "lqr").collect();
+    dpend_plot::ControlPlot::handover(&tr.t, &lqr)
 }
 
 fn json_doc(tr: &Trace, p: &Pendulum, m: &dpend_control::Metrics, setup: &Setup) -> String {
@@ -762,6 +788,7 @@ fn json_doc(tr: &Trace, p: &Pendulum, m: &dpend_control::Metrics, setup: &Setup)
         "seed": setup.opts.seed,
         "start": setup.x0,
         "metrics": metrics_json(m),
+        "lqr_from": lqr_from(tr),
         "t": tr.t,
         "q1": col(&|k| tr.x[k][0]), "q2": col(&|k| tr.x[k][1]),
         "q1_dot": col(&|k| tr.x[k][2]), "q2_dot": col(&|k| tr.x[k][3]),
@@ -860,7 +887,7 @@ pub fn simulate_cmd(args: &SimulateArgs) -> anyhow::Result<()> {
     let text = if json_out {
         json_doc(&tr, &setup.pendulum, &m, &setup)
     } else {
-        csv(&tr, &setup.pendulum)
+        csv(&tr, &setup.pendulum, joint_limits(&setup.opts))
     };
     let mut files = Vec::new();
     if let (Some(f), Some(path)) = (png_file, &args.png) {
@@ -880,11 +907,7 @@ pub fn simulate_cmd(args: &SimulateArgs) -> anyhow::Result<()> {
         }
     }
     if !args.quiet {
-        let handover = tr
-            .mode
-            .iter()
-            .rposition(|m| *m != "lqr")
-            .and_then(|k| tr.t.get(k + 1))
+        let handover = lqr_from(&tr)
             .map(|t| format!("; LQR from {t:.3} s to the end"))
             .unwrap_or_default();
         note!("{}{handover}", metrics_text(&m));
@@ -1051,12 +1074,22 @@ pub fn control(cmd: &ControlCommand) -> anyhow::Result<()> {
     }
 }
 
-/// `dpend control roa`.
+/// The controller whose region of attraction is mapped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RoaControllerArg {
+    /// The LQR of --about (or --hold), --input, --q, --r, designed discrete at --rate.
+    Lqr,
+}
+
+/// `dpend control roa` and `dpend map roa` (one command, two names).
 #[derive(Debug, Args)]
 pub struct RoaArgs {
     #[command(flatten)]
     #[allow(missing_docs)]
     pub source: ModelSource,
+    /// The controller: the LQR (the only one mapped so far).
+    #[arg(long, value_enum, default_value_t = RoaControllerArg::Lqr)]
+    pub controller: RoaControllerArg,
     #[command(flatten)]
     #[allow(missing_docs)]
     pub design: DesignArgs,
@@ -1157,7 +1190,7 @@ fn roa_axis(flag: &str, spec: &str, degrees: bool) -> Result<RoaAxisSpec, UsageE
     })
 }
 
-/// `dpend control roa`.
+/// `dpend control roa`, also spelled `dpend map roa`.
 pub fn roa_cmd(args: &RoaArgs) -> anyhow::Result<()> {
     use std::io::Write as _;
     crate::npy::check_file_name("output", &args.output)?;

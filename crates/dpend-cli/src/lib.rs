@@ -31,6 +31,7 @@ pub mod output;
 pub mod plot;
 pub mod poincare;
 pub mod replay;
+pub mod run_file;
 pub mod scenario;
 pub mod serve;
 pub mod signals;
@@ -117,7 +118,7 @@ pub fn main() -> ExitCode {
         cli::Command::Linerr(args) => linearize::linerr(args),
         cli::Command::Plot(args) => plot::plot(args),
         cli::Command::Animate(args) => plot::animate(args),
-        cli::Command::Map(args) => map::map(args),
+        cli::Command::Map(cmd) => map::map_command(cmd),
         cli::Command::Merge(args) => merge::merge(args),
         cli::Command::Replay(args) => replay::replay(args),
         cli::Command::Control(cmd) => control::control(cmd),

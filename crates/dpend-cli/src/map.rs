@@ -52,10 +52,48 @@ impl MapKind {
     }
 }
 
-/// `dpend map`.
+/// `dpend map`: a map of one of the [`MapKind`]s with its flags, or `dpend
+/// map roa`, the region of attraction of an LQR (the command `dpend control
+/// roa` also names: the same flags, the same run, the same files).
+#[derive(Debug, Args)]
+pub struct MapCommand {
+    /// `roa`.
+    #[command(subcommand)]
+    pub sub: Option<MapSub>,
+    #[command(flatten)]
+    #[allow(missing_docs)]
+    pub args: Option<MapArgs>,
+}
+
+/// The map that has flags of its own.
+#[derive(Debug, clap::Subcommand)]
+pub enum MapSub {
+    /// Region of attraction of an LQR: for each start of a grid, the time from which the closed loop stays in the goal box (NPY + JSON, --png); the same command as `dpend control roa`.
+    #[command(allow_negative_numbers = true)]
+    Roa(crate::control::RoaArgs),
+}
+
+/// `dpend map KIND` or `dpend map roa`.
+///
+/// # Errors
+/// As [`map`] and [`crate::control::roa_cmd`].
+pub fn map_command(cmd: &MapCommand) -> anyhow::Result<()> {
+    match (&cmd.sub, &cmd.args) {
+        (Some(MapSub::Roa(a)), _) => crate::control::roa_cmd(a),
+        (None, Some(a)) => map(a),
+        // clap asks for KIND, --x, --y and --output without a subcommand.
+        (None, None) => Err(UsageError(
+            "dpend map needs a KIND (flip, ftle, energy-error, final, work, poincare, or roa) and its flags"
+                .into(),
+        )
+        .into()),
+    }
+}
+
+/// `dpend map KIND`.
 #[derive(Debug, Args)]
 pub struct MapArgs {
-    /// What each grid point reports.
+    /// What each grid point reports (and `roa`, the region of attraction of an LQR, with flags of its own: `dpend map roa --help`).
     #[arg(value_enum)]
     pub kind: MapKind,
     /// Column axis, NAME=FROM:TO:N with NAME one of theta1, theta2, omega1, omega2, m1, m2, l1, l2, g (angles in rad, or degrees with --degrees; N >= 1, ends included).

@@ -44,6 +44,8 @@ pub enum PlotKind {
     Linerr,
     /// Joint relative velocities with the stuck intervals shaded (Figures 6, 7): needs friction (e.g. --preset paper-stiction-slow).
     Stiction,
+    /// A closed-loop run from the file `dpend control simulate -o` wrote (FILE.csv or FILE.json): angles, velocities, commanded and applied torques with the limits, the LQR's stretch and its handover.
+    Control,
 }
 
 /// The angle whose spectrum is drawn.
@@ -61,6 +63,9 @@ pub struct PlotArgs {
     /// What to draw.
     #[arg(value_enum)]
     pub kind: PlotKind,
+    /// control: the run, FILE.csv or FILE.json as `dpend control simulate -o` wrote it.
+    #[arg(value_name = "FILE")]
+    pub file: Option<PathBuf>,
     /// The picture: FILE.png or FILE.svg (the extension picks the format; written whole or not at all).
     #[arg(long, short = 'o', value_name = "FILE.png|svg")]
     pub output: PathBuf,
@@ -144,6 +149,9 @@ pub struct AnimateArgs {
     /// Length of the fading trails, simulated seconds, >= 0 (0: none).
     #[arg(long, default_value_t = 2.0)]
     pub trail: f64,
+    /// Animate a closed-loop run instead: the file `dpend control simulate -o` wrote (FILE.csv or FILE.json), with the torque at each driven joint drawn as an arc; the model (its lengths) from the same --config/--preset/model flags as the run [default: the animation ends with the run].
+    #[arg(long, value_name = "FILE")]
+    pub control: Option<PathBuf>,
     /// Number of pendulums, 1..=500, started `--spread` apart in θ1.
     #[arg(long, default_value_t = 1)]
     pub ensemble: usize,
@@ -258,6 +266,15 @@ const PLOT_MAX_POINTS: usize = 2_000_000;
 /// `dpend plot KIND`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
     ImageFormat::from_path(&args.output).map_err(plot_err)?;
+    if args.kind == PlotKind::Control {
+        return plot_control(args);
+    }
+    if let Some(f) = &args.file {
+        return Err(usage(format!(
+            "a FILE ({}) applies only to `dpend plot control FILE`",
+            f.display()
+        )));
+    }
     let l = layered(&args.scenario.sources(&args.solver))?;
     if args.kind != PlotKind::Stiction {
         l.require_free("plot")?;
@@ -591,6 +608,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 );
             }
         }
+        PlotKind::Control => return plot_control(args),
         PlotKind::Linerr => {
             let deg = args.scenario.state.degrees;
             let list: Vec<f64> = match &args.deflect {
@@ -643,6 +661,63 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
         note!("wrote {}", args.output.display());
     }
     Ok(())
+}
+
+/// `dpend plot control FILE`: the figure of `dpend control simulate --png`,
+/// from the run's file.
+fn plot_control(args: &PlotArgs) -> anyhow::Result<()> {
+    let Some(path) = &args.file else {
+        return Err(usage(
+            "`dpend plot control` needs the run: dpend plot control FILE.csv|FILE.json -o FILE.png \
+             (the file `dpend control simulate -o` writes)",
+        ));
+    };
+    check_size((args.width.unwrap_or(1000), args.height.unwrap_or(1000))).map_err(plot_err)?;
+    let run = crate::run_file::read(path, "FILE")?;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let title = args.title.clone().unwrap_or_else(|| {
+        format!(
+            "Closed loop{}: {} driven ({name})",
+            run.controller
+                .as_deref()
+                .map(|c| format!(", {c}"))
+                .unwrap_or_default(),
+            run.inputs()
+        )
+    });
+    let fig = control_figure(&run, title);
+    emit(args, &fig, &Theme::default())?;
+    if !args.quiet {
+        let handover = dpend_plot::ControlPlot::handover(&fig.t, &fig.lqr)
+            .map(|t| format!("; LQR from {t:.3} s"))
+            .unwrap_or_default();
+        note!(
+            "wrote {} ({} samples, t = {} to {} s{handover})",
+            args.output.display(),
+            run.t.len(),
+            run.t[0],
+            run.t[run.t.len() - 1]
+        );
+    }
+    Ok(())
+}
+
+/// The closed-loop figure of a run read back from its file.
+pub fn control_figure(run: &crate::run_file::Run, title: String) -> dpend_plot::ControlPlot {
+    dpend_plot::ControlPlot {
+        t: run.t.clone(),
+        q: [0, 1].map(|j| run.x.iter().map(|x| x[j]).collect()),
+        qd: [0, 1].map(|j| run.x.iter().map(|x| x[2 + j]).collect()),
+        commanded: [0, 1].map(|j| run.commanded.iter().map(|u| u[j]).collect()),
+        applied: [0, 1].map(|j| run.applied.iter().map(|u| u[j]).collect()),
+        actuated: run.actuated,
+        limit: run.limit,
+        lqr: run.lqr.clone(),
+        title,
+    }
 }
 
 /// Write `fig` at the requested size (or its own).
@@ -725,6 +800,9 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
         ..SolverArgs::default()
     };
     let l = layered(&args.scenario.sources(&solver))?;
+    if let Some(path) = &args.control {
+        return animate_control(args, path, &l, opts, format);
+    }
     l.require_free("animate")?;
     let p = l.pendulum()?;
     let y0 = l.initial_state(&p)?;
@@ -775,7 +853,172 @@ pub fn animate(args: &AnimateArgs) -> anyhow::Result<()> {
         m: [links[0].m, links[1].m],
         motions,
         caption,
+        torques: None,
     };
+    write_animation(args, &scene, &opts, format, physics)
+}
+
+/// A closed-loop run's motion at the animation's sample times `k · dt`
+/// (`k = 0..n`): the angles interpolated linearly between the run's samples
+/// (along the shorter way round), the energy too; the torques and the mode
+/// held from the last sample at or before each time (the controller holds
+/// its command between samples).
+fn run_motion(
+    p: &Pendulum,
+    run: &crate::run_file::Run,
+    dt: f64,
+    n: usize,
+) -> (animate::Motion, Vec<[f64; 2]>, Vec<bool>) {
+    let t0 = run.t[0];
+    let last = run.t.len() - 1;
+    let mut m = animate::Motion::default();
+    let (mut tau, mut lqr) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for k in 0..n {
+        let t = (t0 + k as f64 * dt).min(run.t[last]);
+        let a = run.at_or_before(t);
+        let b = (a + 1).min(last);
+        let s = if b > a {
+            ((t - run.t[a]) / (run.t[b] - run.t[a])).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let lerp = |u: f64, v: f64| u + s * dpend_control::wrap(v - u);
+        let q1 = lerp(run.x[a][0], run.x[b][0]);
+        let q2 = lerp(run.x[a][1], run.x[b][1]);
+        let pos = p.positions(&[q1, q1 + q2, 0.0, 0.0]);
+        m.t.push(t);
+        m.elbow.push(pos.elbow);
+        m.tip.push(pos.tip);
+        m.energy.push(match &run.energy {
+            Some(e) => e[a] + s * (e[b] - e[a]),
+            None => f64::NAN,
+        });
+        tau.push(run.applied[a]);
+        lqr.push(run.lqr[a]);
+    }
+    (m, tau, lqr)
+}
+
+/// `dpend animate --control FILE`.
+fn animate_control(
+    args: &AnimateArgs,
+    path: &std::path::Path,
+    l: &Layered,
+    mut opts: AnimationOptions,
+    format: VideoFormat,
+) -> anyhow::Result<()> {
+    if args.ensemble != 1 {
+        return Err(usage(format!(
+            "--ensemble {} does not apply to --control (the run is one pendulum)",
+            args.ensemble
+        )));
+    }
+    if args.method.is_some() || args.rtol.is_some() || args.atol.is_some() {
+        return Err(usage(
+            "--method, --rtol and --atol do not apply to --control (the run is already integrated)",
+        ));
+    }
+    let run = crate::run_file::read(path, "--control")?;
+    let p = l.pendulum()?;
+    let t_phys = std::time::Instant::now();
+    // The run's energy against the model's: a model other than the run's
+    // draws wrong lengths.
+    if let Some(e) = &run.energy {
+        let mut worst: f64 = 0.0;
+        let mut scale: f64 = 1.0;
+        for (x, ek) in run.x.iter().zip(e) {
+            let v = [x[0], x[0] + x[1], x[2], x[2] + x[3]];
+            if let Ok(y) = p.canonical_from_velocities(v) {
+                worst = worst.max((p.energy(&y).total - ek).abs());
+                scale = scale.max(ek.abs());
+            }
+        }
+        if worst > 1e-6 * scale && !args.quiet {
+            note!(
+                "warning: --control {}: its energy column differs from the model's by up to {} J: \
+                 give the model of the run (the --config, --preset or model flags of `dpend control \
+                 simulate`)",
+                path.display(),
+                Num(worst)
+            );
+        }
+    }
+    // The animation ends with the run.
+    let span = run.t[run.t.len() - 1] - run.t[0];
+    let fit = (span / opts.frame_dt() + 1e-9).floor() as usize + 1;
+    if fit < opts.frames() {
+        opts.duration = fit as f64 / opts.fps;
+        if !args.quiet {
+            note!(
+                "the run lasts {} s: the animation ends with it after {} s ({fit} frames)",
+                Num(span),
+                Num(opts.duration)
+            );
+        }
+    }
+    opts.validate().map_err(plot_err)?;
+    let n = (opts.frames() - 1) * opts.substeps + 1;
+    let (motion, tau, lqr) = run_motion(&p, &run, opts.sample_dt(), n);
+    let full_scale = [0, 1].map(|j| {
+        if run.limit[j].is_finite() && run.limit[j] > 0.0 {
+            run.limit[j]
+        } else {
+            // No limit: the run's largest torque at that joint.
+            let m = run.applied.iter().map(|u| u[j].abs()).fold(0.0, f64::max);
+            if m > 0.0 {
+                m
+            } else {
+                1.0
+            }
+        }
+    });
+    let physics = t_phys.elapsed();
+    let links = p.links();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let scale_text = if run.limit.iter().zip(run.actuated).any(|(l, a)| a && l.is_finite()) {
+        "300° = the limit"
+    } else {
+        "300° = the largest"
+    };
+    let caption = format!(
+        "{name}{}, {} driven; arcs: torque, {scale_text}{}",
+        run.controller
+            .as_deref()
+            .map(|c| format!(" ({c})"))
+            .unwrap_or_default(),
+        run.inputs(),
+        if args.speed != 1.0 {
+            format!("; {}× speed", args.speed)
+        } else {
+            String::new()
+        }
+    );
+    let scene = Scene {
+        l: [links[0].l, links[1].l],
+        m: [links[0].m, links[1].m],
+        motions: vec![motion],
+        caption,
+        torques: Some(animate::JointTorques {
+            tau,
+            actuated: run.actuated,
+            full_scale,
+            lqr,
+        }),
+    };
+    write_animation(args, &scene, &opts, format, physics)
+}
+
+/// Render `scene` into `args.output`, with a progress bar and a summary.
+fn write_animation(
+    args: &AnimateArgs,
+    scene: &Scene,
+    opts: &AnimationOptions,
+    format: VideoFormat,
+    physics: std::time::Duration,
+) -> anyhow::Result<()> {
     let theme = Theme::default();
     let sink = animate::open_sink(
         &args.output,

@@ -57,6 +57,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         m: [l[0].m, l[1].m],
         motions,
         caption: "paper-appendix-b-tilted".into(),
+        torques: None,
     };
     let theme = Theme::default();
     if let Some(k) = frame {

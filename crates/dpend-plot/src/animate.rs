@@ -194,6 +194,72 @@ pub struct Scene {
     pub motions: Vec<Motion>,
     /// A line shown at the bottom (e.g. the preset and the ensemble spread).
     pub caption: String,
+    /// The torques at the joints of a controlled run (of the first motion),
+    /// drawn as arcs around the joints; `None` for a free pendulum.
+    pub torques: Option<JointTorques>,
+}
+
+/// The torques acting at the joints of a controlled run, one per sample of
+/// the scene's first motion. Each driven joint gets an arc arrow around it,
+/// starting along the link it drives (link 1 from the pivot, link 2 from
+/// the elbow) and turning the way the torque turns that link —
+/// anticlockwise for a positive torque, which raises the joint's angle —
+/// over [`FULL_SPAN_DEG`] · |τ| / full scale (at most that), coloured by
+/// its sign, with the value beside it in N m.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JointTorques {
+    /// Torques at the shoulder (τ1) and the elbow (τ2), N m.
+    pub tau: Vec<[f64; 2]>,
+    /// Which joints are driven: only they get an arc.
+    pub actuated: [bool; 2],
+    /// The torque of a full arc, per joint, N m, finite and > 0 (the
+    /// torque limit, where there is one).
+    pub full_scale: [f64; 2],
+    /// Whether the LQR is in charge at each sample: a run that switches
+    /// shows "swing-up" or "LQR" beside the energy (empty: nothing shown).
+    pub lqr: Vec<bool>,
+}
+
+/// The arc of a torque at full scale, degrees.
+pub const FULL_SPAN_DEG: f64 = 300.0;
+
+/// The colour of a positive (anticlockwise) and a negative torque.
+fn torque_colors(theme: &Theme) -> [RGBColor; 2] {
+    [theme.color(2), theme.color(3)]
+}
+
+/// An arc arrow of `sweep` radians (signed: anticlockwise > 0) around the
+/// pixel `c`, radius `r` px, from the direction `start` (radians, y up),
+/// stroke `w` px, with a filled head at its end.
+fn arc_arrow<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    c: (f64, f64),
+    r: f64,
+    start: f64,
+    sweep: f64,
+    w: u32,
+    color: RGBColor,
+) -> Result<(), PlotError> {
+    // Pixel y grows downwards: the angle's sine is subtracted.
+    let at = |phi: f64, rr: f64| ((c.0 + rr * phi.cos()).round() as i32, (c.1 - rr * phi.sin()).round() as i32);
+    let head = (3.2 * w as f64).max(7.0);
+    let head_angle = (head / r).min(sweep.abs());
+    let body = sweep - sweep.signum() * head_angle * 0.8;
+    if body.abs() > 1e-3 {
+        let n = ((body.abs() * r / 3.0).ceil() as usize).clamp(2, 400);
+        let pts: Vec<(i32, i32)> = (0..=n)
+            .map(|k| at(start + body * k as f64 / n as f64, r))
+            .collect();
+        area.draw(&PathElement::new(pts, color.stroke_width(w)))
+            .draw_err()?;
+    }
+    // The head: its tip on the arc at the end, its base across the arc.
+    let end = start + sweep;
+    let base = end - sweep.signum() * head_angle;
+    let half = 0.55 * head;
+    let tri = vec![at(end, r), at(base, r + half), at(base, r - half)];
+    area.draw(&Polygon::new(tri, color.filled())).draw_err()?;
+    Ok(())
 }
 
 /// Draw frame `k` of `scene` onto `area`.
@@ -346,6 +412,75 @@ pub fn draw_frame<DB: DrawingBackend>(
         )))
         .draw_err()?;
 
+    if let Some(tq) = &scene.torques {
+        let m = first;
+        let Some(tau) = tq.tau.get(i) else {
+            return Err(PlotError::NoData(format!("no torque for frame {k}")));
+        };
+        // The joints in the frame's pixels, and the links' directions as
+        // angles in the y-up sense (pixel y grows downwards).
+        let base = area.get_base_pixel();
+        let to_px = |p: [f64; 2]| {
+            let (x, y) = chart.backend_coord(&(p[0], p[1]));
+            ((x - base.0) as f64, (y - base.1) as f64)
+        };
+        let (o, e, t) = (to_px([0.0, 0.0]), to_px(m.elbow[i]), to_px(m.tip[i]));
+        let link1 = -(e.1 - o.1).atan2(e.0 - o.0);
+        let link2 = -(t.1 - e.1).atan2(t.0 - e.0);
+        let r_arc = (r1.max(r2) as f64 * 1.7 + 5.0).max(side / 22.0);
+        let w = ((side / 130.0).round() as u32).clamp(2, 8);
+        let lfs = (fs * 9 / 10).max(10);
+        let [pos, neg] = torque_colors(theme);
+        for j in 0..2 {
+            if !tq.actuated[j] {
+                continue;
+            }
+            let (c, start) = if j == 0 { (o, link1) } else { (e, link2) };
+            let v = tau[j];
+            let scale = tq.full_scale[j];
+            let frac = if scale.is_finite() && scale > 0.0 {
+                (v.abs() / scale).min(1.0)
+            } else {
+                0.0
+            };
+            let color = if v >= 0.0 { pos } else { neg };
+            let sweep = v.signum() * frac * FULL_SPAN_DEG.to_radians();
+            if frac > 0.005 {
+                arc_arrow(area, c, r_arc, start, sweep, w, color)?;
+            }
+            // The value, outside the arc where no link is: opposite link 1
+            // at the pivot; at the elbow, on the far side of the angle
+            // between the two links.
+            let free = if j == 0 {
+                link1 + std::f64::consts::PI
+            } else {
+                let back = link1 + std::f64::consts::PI;
+                let (sx, sy) = (back.cos() + link2.cos(), back.sin() + link2.sin());
+                if sx.hypot(sy) < 1e-6 {
+                    link2 + std::f64::consts::FRAC_PI_2
+                } else {
+                    sy.atan2(sx) + std::f64::consts::PI
+                }
+            };
+            let label = format!("τ{} = {} N m", j + 1, crate::ticks::fixed(v, 1));
+            let tw = 0.56 * lfs as f64 * label.chars().count() as f64;
+            let d = r_arc + 6.0 + 0.5 * tw * free.cos().abs() + 0.6 * lfs as f64 * free.sin().abs();
+            let (sw_px, sh_px) = area.dim_in_pixel();
+            let lx = (c.0 + d * free.cos()).clamp(tw / 2.0 + 4.0, sw_px as f64 - tw / 2.0 - 4.0);
+            let ly = (c.1 - d * free.sin())
+                .clamp(header as f64 + lfs as f64, sh_px as f64 - footer as f64 - lfs as f64);
+            area.draw(&Text::new(
+                label,
+                (lx.round() as i32, ly.round() as i32),
+                (FONT, lfs)
+                    .into_font()
+                    .color(&color)
+                    .pos(Pos::new(HPos::Center, VPos::Center)),
+            ))
+            .draw_err()?;
+        }
+    }
+
     // Overlay: time and energy of the first pendulum.
     let style = (FONT, fs).into_font().color(&theme.foreground);
     let t_now = first.t[i];
@@ -358,13 +493,27 @@ pub fn draw_frame<DB: DrawingBackend>(
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
     .draw_err()?;
-    area.draw(&Text::new(
-        format!(
+    // A controlled run's energy changes by the torques' work: its drift
+    // tells nothing; a switching run names who is in charge instead.
+    let second = match &scene.torques {
+        Some(tq) => {
+            let switches = tq.lqr.iter().any(|b| *b) && tq.lqr.iter().any(|b| !*b);
+            let mode = match tq.lqr.get(i) {
+                Some(true) if switches => "\u{2003}LQR in charge",
+                Some(false) if switches => "\u{2003}swing-up",
+                _ => "",
+            };
+            format!("E = {} J{mode}", crate::ticks::fixed(e, 3))
+        }
+        None => format!(
             // An em space: SVG text collapses runs of plain spaces.
             "E = {} J\u{2003}ΔE/|E₀| = {}",
             crate::ticks::fixed(e, 4),
             crate::ticks::sci((e - e0) / scale, 2)
         ),
+    };
+    area.draw(&Text::new(
+        second,
         (8, 8 + fs as i32 + 2),
         style.clone().pos(Pos::new(HPos::Left, VPos::Top)),
     ))
@@ -388,6 +537,9 @@ pub fn scene_colors(theme: &Theme, scene: &Scene) -> Vec<RGBColor> {
         c.extend([theme.color(0), theme.color(1)]);
     } else {
         c.extend((0..n).map(|j| theme.distinct(j, n)));
+    }
+    if scene.torques.is_some() {
+        c.extend(torque_colors(theme));
     }
     c
 }

@@ -302,12 +302,14 @@ fn animation_gif_has_the_frames_size_and_motion() {
             m: [2.0, 1.0],
             motions: motions[..1].to_vec(),
             caption: "one".into(),
+            torques: None,
         },
         Scene {
             l: [1.0, 2.0],
             m: [2.0, 1.0],
             motions,
             caption: "three".into(),
+            torques: None,
         },
     ] {
         let path = tempdir().join(format!("{}.gif", scene.caption));
@@ -390,6 +392,7 @@ fn gif_stores_what_changed_and_shows_every_frame_whole() {
         m: [1.0, 1.0],
         motions: vec![m],
         caption: "delta".into(),
+        torques: None,
     };
     let th = Theme::default();
     let path = tempdir().join("delta.gif");

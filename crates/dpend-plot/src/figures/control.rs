@@ -17,7 +17,8 @@ use std::f64::consts::PI;
 /// the torques of the actuated joints — applied (solid) and commanded
 /// (dashed, where it differs) — between dashed lines at the torque limits.
 /// Where the LQR takes over from another mode (a swing-up), its stretch is
-/// shaded in every panel.
+/// shaded in every panel, and the handover for good
+/// ([`ControlPlot::handover`]) is a vertical line named in the legend.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ControlPlot {
     /// Sample times, s.
@@ -38,6 +39,19 @@ pub struct ControlPlot {
     pub lqr: Vec<bool>,
     /// The title.
     pub title: String,
+}
+
+impl ControlPlot {
+    /// When the LQR takes over for good: the first sample of the stretch in
+    /// LQR that lasts to the end, where an earlier sample is in another mode
+    /// (a swing-up's handover); `None` for a run that is LQR throughout or
+    /// does not end in LQR.
+    pub fn handover(t: &[f64], lqr: &[bool]) -> Option<f64> {
+        lqr.iter()
+            .rposition(|b| !*b)
+            .and_then(|k| t.get(k + 1))
+            .copied()
+    }
 }
 
 const LEFT: u32 = 80;
@@ -105,6 +119,14 @@ impl Figure for ControlPlot {
         };
         let lqr_entry =
             (!lqr_spans.is_empty()).then(|| Entry::new("LQR in charge", Key::Patch(shade)));
+        let handover = Self::handover(&self.t, &self.lqr).filter(|_| switches);
+        let switch_color = theme.color(4);
+        let handover_entry = handover.map(|t| {
+            Entry::new(
+                format!("LQR from {} s", crate::ticks::fixed(t, 3)),
+                Key::Line(switch_color, 2),
+            )
+        });
 
         struct Series<'a> {
             label: String,
@@ -233,6 +255,9 @@ impl Figure for ControlPlot {
             if let Some(e) = &lqr_entry {
                 entries.push(e.clone());
             }
+            if let Some(e) = &handover_entry {
+                entries.push(e.clone());
+            }
             let strip = legend::strip_height(panel, theme, &entries, strip_w)?;
             let mut chart = ChartBuilder::on(panel)
                 .margin(10)
@@ -251,6 +276,14 @@ impl Figure for ControlPlot {
                     .draw_series(std::iter::once(Rectangle::new(
                         [(a, lo), (b, hi)],
                         shade.filled(),
+                    )))
+                    .draw_err()?;
+            }
+            if let Some(ts) = handover {
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(ts, lo), (ts, hi)],
+                        switch_color.stroke_width(2),
                     )))
                     .draw_err()?;
             }
