@@ -891,7 +891,12 @@ fn run_motion(
         m.tip.push(pos.tip);
         m.energy.push(match &run.energy {
             Some(e) => e[a] + s * (e[b] - e[a]),
-            None => f64::NAN,
+            // Without the column: the model's energy of the held sample.
+            None => {
+                let x = run.x[a];
+                p.canonical_from_velocities([x[0], x[0] + x[1], x[2], x[2] + x[3]])
+                    .map_or(f64::NAN, |y| p.energy(&y).total)
+            }
         });
         tau.push(run.applied[a]);
         lqr.push(run.lqr[a]);
@@ -978,18 +983,22 @@ fn animate_control(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let scale_text = if run.limit.iter().zip(run.actuated).any(|(l, a)| a && l.is_finite()) {
+    let scale_text = if run
+        .limit
+        .iter()
+        .zip(run.actuated)
+        .any(|(l, a)| a && l.is_finite())
+    {
         "300° = the limit"
     } else {
         "300° = the largest"
     };
     let caption = format!(
-        "{name}{}, {} driven; arcs: torque, {scale_text}{}",
+        "{name}{}: torque arcs, {scale_text}{}",
         run.controller
             .as_deref()
             .map(|c| format!(" ({c})"))
             .unwrap_or_default(),
-        run.inputs(),
         if args.speed != 1.0 {
             format!("; {}× speed", args.speed)
         } else {

@@ -133,7 +133,10 @@ fn parse_value(s: &str) -> Option<f64> {
 }
 
 fn from_csv(text: &str) -> Result<Run, String> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty());
     let Some((_, header)) = lines.next() else {
         return Err("the file is empty".into());
     };
@@ -239,9 +242,12 @@ fn from_json(text: &str) -> Result<Run, String> {
         return Err("expected a JSON object (the run of `dpend control simulate`)".into());
     };
     let column = |name: &str| -> Result<Vec<f64>, String> {
-        let v = obj
-            .get(name)
-            .ok_or_else(|| format!("no key `{name}` (a closed-loop run has {})", REQUIRED.join(", ")))?;
+        let v = obj.get(name).ok_or_else(|| {
+            format!(
+                "no key `{name}` (a closed-loop run has {})",
+                REQUIRED.join(", ")
+            )
+        })?;
         let a = v
             .as_array()
             .ok_or_else(|| format!("key `{name}`: expected an array of numbers"))?;
@@ -260,10 +266,7 @@ fn from_json(text: &str) -> Result<Run, String> {
     let n = cols[0].len();
     for (name, c) in REQUIRED.iter().zip(&cols) {
         if c.len() != n {
-            return Err(format!(
-                "key `{name}` has {} samples, `t` has {n}",
-                c.len()
-            ));
+            return Err(format!("key `{name}` has {} samples, `t` has {n}", c.len()));
         }
     }
     let energy = match obj.get("energy") {
@@ -284,9 +287,9 @@ fn from_json(text: &str) -> Result<Run, String> {
             a.iter()
                 .enumerate()
                 .map(|(k, m)| {
-                    m.as_str()
-                        .map(|s| s == "lqr")
-                        .ok_or_else(|| format!("key `mode`, sample {}: `{m}` is not a string", k + 1))
+                    m.as_str().map(|s| s == "lqr").ok_or_else(|| {
+                        format!("key `mode`, sample {}: `{m}` is not a string", k + 1)
+                    })
                 })
                 .collect::<Result<_, _>>()?
         }
@@ -302,7 +305,11 @@ fn from_json(text: &str) -> Result<Run, String> {
                 match v.as_str() {
                     Some("tau1") => d[0] = true,
                     Some("tau2") => d[1] = true,
-                    _ => return Err(format!("key `input`: `{v}` (expected \"tau1\" or \"tau2\")")),
+                    _ => {
+                        return Err(format!(
+                            "key `input`: `{v}` (expected \"tau1\" or \"tau2\")"
+                        ))
+                    }
                 }
             }
             d
@@ -319,13 +326,21 @@ fn from_json(text: &str) -> Result<Run, String> {
                     Value::Null => f64::INFINITY,
                     v => match v.as_f64() {
                         Some(x) if x > 0.0 => x,
-                        _ => return Err(format!("key `torque_limit`: `{v}` (must be a number > 0 or null)")),
+                        _ => {
+                            return Err(format!(
+                                "key `torque_limit`: `{v}` (must be a number > 0 or null)"
+                            ))
+                        }
                     },
                 };
             }
             l
         }
-        Some(v) => return Err(format!("key `torque_limit`: `{v}` (expected [T1, T2] or null)")),
+        Some(v) => {
+            return Err(format!(
+                "key `torque_limit`: `{v}` (expected [T1, T2] or null)"
+            ))
+        }
     };
     Ok(Run {
         t: cols[0].clone(),
@@ -338,7 +353,10 @@ fn from_json(text: &str) -> Result<Run, String> {
         lqr,
         actuated,
         limit,
-        controller: obj.get("controller").and_then(Value::as_str).map(str::to_string),
+        controller: obj
+            .get("controller")
+            .and_then(Value::as_str)
+            .map(str::to_string),
     })
 }
 

@@ -225,7 +225,16 @@ pub const FULL_SPAN_DEG: f64 = 300.0;
 
 /// The colour of a positive (anticlockwise) and a negative torque.
 fn torque_colors(theme: &Theme) -> [RGBColor; 2] {
-    [theme.color(2), theme.color(3)]
+    // Okabe & Ito's bluish green and reddish purple, darkened to read as
+    // text on white.
+    let dark = |c: RGBColor| {
+        RGBColor(
+            (c.0 as f64 * 0.8) as u8,
+            (c.1 as f64 * 0.8) as u8,
+            (c.2 as f64 * 0.8) as u8,
+        )
+    };
+    [dark(theme.color(2)), dark(RGBColor(190, 80, 150))]
 }
 
 /// An arc arrow of `sweep` radians (signed: anticlockwise > 0) around the
@@ -241,8 +250,16 @@ fn arc_arrow<DB: DrawingBackend>(
     color: RGBColor,
 ) -> Result<(), PlotError> {
     // Pixel y grows downwards: the angle's sine is subtracted.
-    let at = |phi: f64, rr: f64| ((c.0 + rr * phi.cos()).round() as i32, (c.1 - rr * phi.sin()).round() as i32);
-    let head = (3.2 * w as f64).max(7.0);
+    let at = |phi: f64, rr: f64| {
+        (
+            (c.0 + rr * phi.cos()).round() as i32,
+            (c.1 - rr * phi.sin()).round() as i32,
+        )
+    };
+    // The head shrinks with a short arc, so a small torque stays small.
+    let head = (3.2 * w as f64)
+        .max(7.0)
+        .min((0.6 * r * sweep.abs()).max(2.0 * w as f64));
     let head_angle = (head / r).min(sweep.abs());
     let body = sweep - sweep.signum() * head_angle * 0.8;
     if body.abs() > 1e-3 {
@@ -427,8 +444,8 @@ pub fn draw_frame<DB: DrawingBackend>(
         let (o, e, t) = (to_px([0.0, 0.0]), to_px(m.elbow[i]), to_px(m.tip[i]));
         let link1 = -(e.1 - o.1).atan2(e.0 - o.0);
         let link2 = -(t.1 - e.1).atan2(t.0 - e.0);
-        let r_arc = (r1.max(r2) as f64 * 1.7 + 5.0).max(side / 22.0);
-        let w = ((side / 130.0).round() as u32).clamp(2, 8);
+        let r_arc = (r1.max(r2) as f64 * 2.0 + 10.0).max(side / 15.0);
+        let w = ((side / 110.0).round() as u32).clamp(2, 10);
         let lfs = (fs * 9 / 10).max(10);
         let [pos, neg] = torque_colors(theme);
         for j in 0..2 {
@@ -462,13 +479,31 @@ pub fn draw_frame<DB: DrawingBackend>(
                     sy.atan2(sx) + std::f64::consts::PI
                 }
             };
-            let label = format!("τ{} = {} N m", j + 1, crate::ticks::fixed(v, 1));
+            let value = crate::ticks::fixed(v, 1);
+            let plus = if value.bytes().any(|b| (b'1'..=b'9').contains(&b)) && v > 0.0 {
+                "+"
+            } else {
+                ""
+            };
+            let label = format!("τ{} = {plus}{value} N m", j + 1);
             let tw = 0.56 * lfs as f64 * label.chars().count() as f64;
             let d = r_arc + 6.0 + 0.5 * tw * free.cos().abs() + 0.6 * lfs as f64 * free.sin().abs();
             let (sw_px, sh_px) = area.dim_in_pixel();
             let lx = (c.0 + d * free.cos()).clamp(tw / 2.0 + 4.0, sw_px as f64 - tw / 2.0 - 4.0);
-            let ly = (c.1 - d * free.sin())
-                .clamp(header as f64 + lfs as f64, sh_px as f64 - footer as f64 - lfs as f64);
+            let ly = (c.1 - d * free.sin()).clamp(
+                header as f64 + lfs as f64,
+                sh_px as f64 - footer as f64 - lfs as f64,
+            );
+            // A pale box under the value keeps it readable over the trails.
+            let (bx, by) = (0.5 * tw + 3.0, 0.7 * lfs as f64);
+            area.draw(&Rectangle::new(
+                [
+                    ((lx - bx).round() as i32, (ly - by).round() as i32),
+                    ((lx + bx).round() as i32, (ly + by).round() as i32),
+                ],
+                theme.background.mix(0.85).filled(),
+            ))
+            .draw_err()?;
             area.draw(&Text::new(
                 label,
                 (lx.round() as i32, ly.round() as i32),
