@@ -116,6 +116,13 @@ fn check(run: &Run) -> Result<(), String> {
     for (j, name) in ["q1", "q2", "q1_dot", "q2_dot"].iter().enumerate() {
         finite(name, run.x.iter().map(|x| x[j]))?;
     }
+    for j in 0..2 {
+        finite(
+            &format!("tau{}_cmd", j + 1),
+            run.commanded.iter().map(|u| u[j]),
+        )?;
+        finite(&format!("tau{}", j + 1), run.applied.iter().map(|u| u[j]))?;
+    }
     Ok(())
 }
 

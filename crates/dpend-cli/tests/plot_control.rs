@@ -281,6 +281,20 @@ fn plot_control_refuses_bad_files_and_writes_nothing() {
         ),
         (
             write(
+                "nan-torque.csv",
+                &format!("{good_header}\n0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0,0,0,0,NaN,0,0\n"),
+            ),
+            "column `tau1`: sample 2 is not a finite number",
+        ),
+        (
+            write(
+                "short.csv",
+                &format!("{good_header}\n0,0,0,0,0,0,0,0,0,0\n0.1,0,0,0\n"),
+            ),
+            "line 3: 4 fields, the header has 10",
+        ),
+        (
+            write(
                 "back.csv",
                 &format!("{good_header}\n0,0,0,0,0,0,0,0,0,0\n0,0,0,0,0,0,0,0,0,0\n"),
             ),

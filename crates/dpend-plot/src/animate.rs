@@ -279,6 +279,29 @@ fn arc_arrow<DB: DrawingBackend>(
     Ok(())
 }
 
+/// The middle of the widest gap between the directions `dirs` (radians).
+fn widest_gap(dirs: &[f64]) -> f64 {
+    use std::f64::consts::TAU;
+    let mut a: Vec<f64> = dirs.iter().map(|d| d.rem_euclid(TAU)).collect();
+    a.sort_by(f64::total_cmp);
+    let mut best = (
+        0.0,
+        a.first().copied().unwrap_or(0.0) + std::f64::consts::PI,
+    );
+    for k in 0..a.len() {
+        let from = a[k];
+        let to = if k + 1 < a.len() {
+            a[k + 1]
+        } else {
+            a[0] + TAU
+        };
+        if to - from > best.0 {
+            best = (to - from, from + 0.5 * (to - from));
+        }
+    }
+    best.1
+}
+
 /// Draw frame `k` of `scene` onto `area`.
 ///
 /// # Errors
@@ -465,19 +488,14 @@ pub fn draw_frame<DB: DrawingBackend>(
             if frac > 0.005 {
                 arc_arrow(area, c, r_arc, start, sweep, w, color)?;
             }
-            // The value, outside the arc where no link is: opposite link 1
-            // at the pivot; at the elbow, on the far side of the angle
-            // between the two links.
+            // The value, outside the arc, in the widest gap between what
+            // leaves the joint: at the pivot link 1 and the way to the tip
+            // (link 2 may fold back over it), at the elbow both links.
             let free = if j == 0 {
-                link1 + std::f64::consts::PI
+                let to_tip = -(t.1 - o.1).atan2(t.0 - o.0);
+                widest_gap(&[link1, to_tip])
             } else {
-                let back = link1 + std::f64::consts::PI;
-                let (sx, sy) = (back.cos() + link2.cos(), back.sin() + link2.sin());
-                if sx.hypot(sy) < 1e-6 {
-                    link2 + std::f64::consts::FRAC_PI_2
-                } else {
-                    sy.atan2(sx) + std::f64::consts::PI
-                }
+                widest_gap(&[link1 + std::f64::consts::PI, link2])
             };
             let value = crate::ticks::fixed(v, 1);
             let plus = if value.bytes().any(|b| (b'1'..=b'9').contains(&b)) && v > 0.0 {
