@@ -63,7 +63,7 @@ pub enum Command {
     /// Error of the linear model: nonlinear vs exact linear motion from small deflections (CSV/JSON).
     #[command(allow_negative_numbers = true)]
     Linerr(crate::linearize::LinerrArgs),
-    /// Draw a picture (PNG or SVG by the extension of --output): trace, timeseries, phase, poincare, lyapunov, spectrum, linerr, stiction.
+    /// Draw a picture (PNG or SVG by the extension of --output): trace, timeseries, phase, poincare, lyapunov, spectrum, linerr, stiction, or control (a closed-loop run from its file).
     #[command(allow_negative_numbers = true)]
     #[command(mut_arg("t_end", |a| a.help("End time, s, > 0 [default: trace, timeseries, phase, stiction: the preset's, else 25; poincare: 1000 (a map: 10000); lyapunov: 30; spectrum: 200; linerr: 10].")))]
     #[command(mut_arg("dt", |a| a.help("Spacing of the samples drawn, s, > 0 [default: the preset's, else 0.01].")))]

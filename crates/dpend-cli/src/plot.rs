@@ -1034,7 +1034,7 @@ fn write_animation(
         format,
         opts.size,
         opts.fps,
-        &animate::scene_colors(&theme, &scene),
+        &animate::scene_colors(&theme, scene),
     )
     .map_err(plot_err)?;
     let frames = opts.frames() as u64;
@@ -1052,7 +1052,7 @@ fn write_animation(
     } else {
         indicatif::ProgressBar::hidden()
     };
-    let timing = animate::render(&scene, &opts, &theme, sink, |done, _| {
+    let timing = animate::render(scene, opts, &theme, sink, |done, _| {
         bar.set_position(done as u64)
     })
     .map_err(plot_err);
