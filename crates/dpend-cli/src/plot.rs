@@ -149,7 +149,7 @@ pub struct AnimateArgs {
     /// Length of the fading trails, simulated seconds, >= 0 (0: none).
     #[arg(long, default_value_t = 2.0)]
     pub trail: f64,
-    /// Animate a closed-loop run instead: the file `dpend control simulate -o` wrote (FILE.csv or FILE.json), with the torque at each driven joint drawn as an arc; the model (its lengths) from the same --config/--preset/model flags as the run [default: the animation ends with the run].
+    /// Animate a closed-loop run instead: the file `dpend control simulate -o` wrote (FILE.csv or FILE.json), with the torque at each driven joint drawn as an arc; the model (its lengths) from the same --config/--preset/model flags as the run; the animation ends with the run.
     #[arg(long, value_name = "FILE")]
     pub control: Option<PathBuf>,
     /// Number of pendulums, 1..=500, started `--spread` apart in θ1.
