@@ -169,6 +169,9 @@ pub struct ServerConfig {
     pub allow_origins: Vec<Origin>,
     /// A lab rig (`dpend serve --params FILE.yml`): the page's model `rig`.
     pub rig: Option<dpend::models::Pendulum>,
+    /// The controller each client starts with (`dpend serve --controller
+    /// lqr --input elbow --torque-limit 6`); off by default.
+    pub control: protocol::ControlSettings,
 }
 
 impl From<Limits> for ServerConfig {
@@ -454,32 +457,49 @@ struct Client {
     start: Option<protocol::Scenario>,
     running: bool,
     rig: Option<dpend::models::Pendulum>,
+    /// The controller every new run of this client starts with.
+    control: protocol::ControlSettings,
 }
 
 impl Client {
+    fn new(config: &ServerConfig) -> Self {
+        Self {
+            sim: None,
+            start: None,
+            running: false,
+            rig: config.rig,
+            control: config.control,
+        }
+    }
+
     fn state(&self) -> Option<ServerMsg> {
         let sim = self.sim.as_ref()?;
         Some(ServerMsg::State {
             scenario: *sim.scenario(),
             running: self.running,
             t: sim.t(),
+            control: sim.control_state(),
         })
     }
 
     /// Act on one decoded command; what to send back.
     fn handle(&mut self, msg: ClientMsg) -> Vec<ServerMsg> {
         let result: Result<bool, Refusal> = match msg {
-            ClientMsg::Start(s) => Sim::with_rig(s, self.rig).map(|sim| {
+            ClientMsg::Start(s) => Sim::with_control(s, self.rig, self.control).map(|sim| {
                 self.sim = Some(Box::new(sim));
                 self.start = Some(s);
                 self.running = true;
                 true
             }),
             ClientMsg::Reset {} => match self.start {
-                Some(s) => Sim::with_rig(s, self.rig).map(|sim| {
+                Some(s) => Sim::with_control(s, self.rig, self.control).map(|sim| {
                     self.sim = Some(Box::new(sim));
                     true
                 }),
+                None => Err(no_run()),
+            },
+            ClientMsg::Control(p) => match self.sim.as_mut() {
+                Some(sim) => sim.set_control(sim.control().apply(&p)).map(|()| false),
                 None => Err(no_run()),
             },
             ClientMsg::Pause {} | ClientMsg::Resume {} if self.sim.is_none() => Err(no_run()),
@@ -496,6 +516,11 @@ impl Client {
                 None => Err(no_run()),
             },
         };
+        // A model the controller cannot be designed for switches it off:
+        // later runs start with it off too.
+        if let Some(sim) = &self.sim {
+            self.control = *sim.control();
+        }
         match result {
             Err(r) => vec![r.to_msg()],
             Ok(send_frame) => {
@@ -594,12 +619,7 @@ async fn client(mut socket: WebSocket, state: AppState) {
     let idle = limits.idle_timeout.max(MIN_PERIOD);
     let mut shutdown = state.shutdown.clone();
     let mut bucket = Bucket::new(&limits);
-    let mut c = Client {
-        sim: None,
-        start: None,
-        running: false,
-        rig: state.config.rig,
-    };
+    let mut c = Client::new(&state.config);
     let mut period = frame_period(None);
     let mut ticker = tokio::time::interval(period);
     ticker.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
@@ -836,12 +856,7 @@ mod tests {
 
     #[test]
     fn client_answers_every_message() {
-        let mut c = Client {
-            sim: None,
-            start: None,
-            running: false,
-            rig: None,
-        };
+        let mut c = Client::new(&ServerConfig::default());
         let mut handle =
             |text: &str| match protocol::decode(Incoming::Text(text.as_bytes()), 16 * 1024) {
                 Ok(cmd) => c.handle(cmd),

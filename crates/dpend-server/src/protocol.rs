@@ -144,6 +144,112 @@ impl SetParams {
     }
 }
 
+/// Most torque limit a `control` message may set, N m.
+pub const MAX_TORQUE_LIMIT: f64 = 1000.0;
+
+/// Whether a controller drives the pendulums.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControlMode {
+    /// No controller: the pendulums swing freely.
+    #[default]
+    Off,
+    /// LQR about up-up (both links upright), designed for the run's model.
+    Lqr,
+}
+
+/// Which joints the controller drives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ControlInput {
+    /// The shoulder alone (a pendubot).
+    Shoulder,
+    /// The elbow alone (an acrobot).
+    Elbow,
+    /// Both joints.
+    #[default]
+    Both,
+}
+
+/// The controller a client asked for: what `control` messages set and the
+/// `state` message reports (its `control` object).
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControlSettings {
+    /// `off` or `lqr` (`off`).
+    pub mode: ControlMode,
+    /// `shoulder`, `elbow` or `both` (`both`).
+    pub input: ControlInput,
+    /// Torque limit of each driven joint, N m, in (0, 1000]; `None` (JSON
+    /// `null`): no limit (the default).
+    pub limit: Option<f64>,
+}
+
+impl ControlSettings {
+    /// Check the torque limit.
+    ///
+    /// # Errors
+    /// An [`ErrorCode::Invalid`] refusal naming `limit`.
+    pub fn validate(&self) -> Result<(), Refusal> {
+        match self.limit {
+            None => Ok(()),
+            Some(l) => range("limit", l, 0.0, MAX_TORQUE_LIMIT, true).map_err(|mut r| {
+                r.message.push_str(" (N m; null for no limit)");
+                r
+            }),
+        }
+    }
+
+    /// `self` with the changes of `p`.
+    pub fn apply(&self, p: &ControlParams) -> Self {
+        Self {
+            mode: p.mode.unwrap_or(self.mode),
+            input: p.input.unwrap_or(self.input),
+            limit: p.limit.unwrap_or(self.limit),
+        }
+    }
+}
+
+/// A `control` message: the fields sent change the client's controller,
+/// the others stay as they are.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ControlParams {
+    /// See [`ControlSettings::mode`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mode: Option<ControlMode>,
+    /// See [`ControlSettings::input`].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub input: Option<ControlInput>,
+    /// See [`ControlSettings::limit`]: absent keeps the limit, `null`
+    /// removes it, a number sets it.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        deserialize_with = "present"
+    )]
+    pub limit: Option<Option<f64>>,
+}
+
+/// A field that is present (`null` included): `Some` of its value.
+fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    Option::<f64>::deserialize(d).map(Some)
+}
+
+/// The controller as the `state` message reports it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ControlState {
+    /// Mode, input and limit.
+    #[serde(flatten)]
+    pub settings: ControlSettings,
+    /// The controller's sample rate, Hz (its torque is held between samples).
+    pub rate: f64,
+    /// Why the controller was switched off when the model changed (a
+    /// `start`, `reset` or `set` for which the design failed); absent
+    /// otherwise.
+    #[serde(skip_serializing_if = "Option::is_none", default)]
+    pub off_because: Option<String>,
+}
+
 /// A message from the page.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(tag = "type", rename_all = "lowercase", deny_unknown_fields)]
@@ -158,6 +264,8 @@ pub enum ClientMsg {
     Reset {},
     /// Change parameters of the current run.
     Set(SetParams),
+    /// Switch the controller (on for this run and the runs after it).
+    Control(ControlParams),
 }
 
 /// Error codes of [`ServerMsg::Error`].
@@ -179,6 +287,9 @@ pub enum ErrorCode {
     Solver,
     /// A binary frame (only text frames are understood).
     Binary,
+    /// The controller cannot be designed for the run's model (such as an
+    /// input that cannot stabilise it); the controller is unchanged.
+    Design,
 }
 
 /// A message from the server.
@@ -194,6 +305,8 @@ pub enum ServerMsg {
         running: bool,
         /// Simulated time, s.
         t: f64,
+        /// The controller.
+        control: ControlState,
     },
     /// One frame.
     Frame(Frame),
@@ -226,6 +339,13 @@ pub struct Frame {
     /// Poincaré points found since the last frame: `[pendulum, θ1, ω1]` at
     /// each crossing of θ2 = 0 (mod 2π) with ω2 > 0, θ1 wrapped into (−π, π].
     pub poincare: Vec<[f64; 3]>,
+    /// The joint torques `[τ1, τ2]` acting on pendulum 0 (held since the
+    /// controller's last sample, clipped to the limit), N m; zero with the
+    /// controller off.
+    pub torque: [f64; 2],
+    /// How far pendulum 0 is from upright: the larger of |θ1 − π| and
+    /// |θ2 − π|, wrapped into [0, π], rad.
+    pub upright: f64,
 }
 
 /// A refused message: the error sent back.
@@ -384,6 +504,7 @@ pub fn decode(msg: Incoming<'_>, max_bytes: usize) -> Result<ClientMsg, Rejectio
         // Every range is independent of the others, so the changed values
         // can be checked against the defaults.
         ClientMsg::Set(p) => p.apply(Scenario::default()).validate(),
+        ClientMsg::Control(p) => ControlSettings::default().apply(p).validate(),
         ClientMsg::Pause {} | ClientMsg::Resume {} | ClientMsg::Reset {} => Ok(()),
     }
     .map_err(Rejection::Answer)?;

@@ -1,14 +1,55 @@
 //! One client's simulation: `n` pendulums integrated by DOP853, sampled at
 //! the frame times by dense output, Poincaré crossings located by Brent's
 //! method on the interpolant. Plain synchronous code over `dpend`, no I/O.
+//!
+//! With the controller on, every pendulum has its own sampled loop, as
+//! `dpend_control::closed_loop` has it: the controller sees the state every
+//! `1 / CONTROL_RATE` s (from the moment it was switched on), its torque is
+//! clipped to the limit and held until the next sample (zero-order hold),
+//! and DOP853 integrates each hold segment on its own, restarted where the
+//! torque jumps, so no step straddles a jump.
 
-use crate::protocol::{ErrorCode, Frame, Model, Refusal, Scenario, SetParams};
+use crate::protocol::{
+    ControlInput, ControlMode, ControlSettings, ControlState, ErrorCode, Frame, Model, Refusal,
+    Scenario, SetParams,
+};
+use dpend::analysis::linearize::{Input, UP_UP};
 use dpend::analysis::poincare::wrap_angle;
-use dpend::models::{Pendulum, ViscousDamping};
+use dpend::models::{GeneralizedForces, Pendulum, ViscousDamping};
 use dpend::ode::{brent, Dop853, Dopri5Options, Stepper};
+use dpend_control::{design, wrap, LqrController, Target};
+use std::f64::consts::PI;
+
+/// The forces on a pendulum: viscous damping plus the joint torques the
+/// controller holds (zero with it off).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Drive {
+    /// The scenario's damping.
+    pub damping: ViscousDamping,
+    /// Joint torques `[τ1, τ2]`, N m (shoulder; elbow, on link 2 with the
+    /// reaction on link 1).
+    pub torque: [f64; 2],
+}
+
+impl GeneralizedForces for Drive {
+    #[inline]
+    fn forces(&self, t: f64, y: &[f64; 4], omega: [f64; 2]) -> [f64; 2] {
+        let [d1, d2] = self.damping.forces(t, y, omega);
+        let [t1, t2] = self.torque;
+        [d1 + t1 - t2, d2 + t2]
+    }
+}
 
 /// The system every pendulum of a run follows.
-pub type System = Pendulum<ViscousDamping>;
+pub type System = Pendulum<Drive>;
+
+/// The controller's sample rate, Hz (`dpend control simulate`'s default).
+pub const CONTROL_RATE: f64 = 500.0;
+/// The LQR's state weight `Q = diag(10, 10, 1, 1)` (joint coordinates) and
+/// input weight `R = I`, as in `docs/control.md`.
+pub const LQR_Q: [f64; 4] = [10.0, 10.0, 1.0, 1.0];
+/// See [`LQR_Q`].
+pub const LQR_R: f64 = 1.0;
 
 /// Relative and absolute tolerance of the integrator.
 pub const TOL: f64 = 1e-10;
@@ -28,6 +69,38 @@ struct Orbit {
     g: f64,
     /// State at the last frame time.
     y: [f64; 4],
+    /// The joint torques held over the stepper's segment, N m.
+    torque: [f64; 2],
+    /// Samples of the controller taken so far (the current segment ends at
+    /// the next one, `Active::t0 + k / CONTROL_RATE`).
+    k: u64,
+}
+
+/// The controller of a run, while on.
+struct Active {
+    lqr: LqrController,
+    /// Torque limit per joint, N m (infinite: none); 0 on a joint not driven.
+    limit: [f64; 2],
+    /// When it was switched on (its first sample), s.
+    t0: f64,
+}
+
+impl Active {
+    /// The torques at the joint state `x`: the LQR's, a non-finite one
+    /// taken as 0, clipped to the limit.
+    fn torque(&self, x: &[f64; 4]) -> [f64; 2] {
+        let u = self.lqr.torque_of_error(&self.lqr.error(x));
+        [0, 1].map(|i| {
+            // Not `clamp`, which panics on a NaN bound.
+            let c = if u[i].is_finite() { u[i] } else { 0.0 };
+            c.max(-self.limit[i]).min(self.limit[i])
+        })
+    }
+
+    /// The time of sample `k`, s.
+    fn sample_time(&self, k: u64) -> f64 {
+        self.t0 + k as f64 / CONTROL_RATE
+    }
 }
 
 /// A run.
@@ -39,6 +112,67 @@ pub struct Sim {
     orbits: Vec<Orbit>,
     t: f64,
     frame: u64,
+    control: ControlSettings,
+    active: Option<Active>,
+    off_because: Option<String>,
+}
+
+/// The joint state `(q1, q2, q̇1, q̇2)` of the canonical state `y`.
+fn joint_state(p: &System, y: &[f64; 4]) -> [f64; 4] {
+    let [w1, w2] = p.velocities(y);
+    [y[0], y[1] - y[0], w1, w2 - w1]
+}
+
+/// Design the controller `c` for the pendulum `p` (its torques then start
+/// at `t0`); `None` with the controller off.
+///
+/// # Errors
+/// An [`ErrorCode::Invalid`] refusal for a bad limit, an
+/// [`ErrorCode::Design`] one, naming the input, where the LQR cannot be
+/// designed.
+fn active(p: &Pendulum, c: &ControlSettings, t0: f64) -> Result<Option<Active>, Refusal> {
+    c.validate()?;
+    if c.mode == ControlMode::Off {
+        return Ok(None);
+    }
+    let (input, mask) = match c.input {
+        ControlInput::Shoulder => (Input::Shoulder, [true, false]),
+        ControlInput::Elbow => (Input::Elbow, [false, true]),
+        ControlInput::Both => (Input::Both, [true, true]),
+    };
+    let m = if input == Input::Both { 2 } else { 1 };
+    let q = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&LQR_Q));
+    let r = nalgebra::DMatrix::identity(m, m) * LQR_R;
+    let lqr = design(
+        p,
+        Target::Equilibrium(UP_UP),
+        input,
+        &q,
+        &r,
+        Some(1.0 / CONTROL_RATE),
+    )
+    .map_err(|e| Refusal {
+        code: ErrorCode::Design,
+        field: Some("input".into()),
+        message: format!(
+            "no LQR about up-up with input {} for this model: {e}",
+            input_name(c.input)
+        ),
+    })?;
+    let l = c.limit.unwrap_or(f64::INFINITY);
+    Ok(Some(Active {
+        lqr: LqrController::new(&lqr),
+        limit: mask.map(|driven: bool| if driven { l } else { 0.0 }),
+        t0,
+    }))
+}
+
+fn input_name(i: ControlInput) -> &'static str {
+    match i {
+        ControlInput::Shoulder => "shoulder",
+        ControlInput::Elbow => "elbow",
+        ControlInput::Both => "both",
+    }
 }
 
 fn model_error(e: impl std::fmt::Display) -> Refusal {
@@ -57,7 +191,10 @@ pub fn system(s: &Scenario, rig: Option<&Pendulum>) -> Result<System, Refusal> {
         Model::Rig => rig.copied().ok_or_else(no_rig),
     }
     .map_err(model_error)?;
-    Ok(p.with_forces(ViscousDamping::new(s.b1, s.b2).map_err(model_error)?))
+    Ok(p.with_forces(Drive {
+        damping: ViscousDamping::new(s.b1, s.b2).map_err(model_error)?,
+        torque: [0.0; 2],
+    }))
 }
 
 fn no_rig() -> dpend::models::ModelError {
@@ -86,12 +223,55 @@ fn stepper(sys: System, t: f64, y: [f64; 4]) -> Result<Dop853<System, 4>, Refusa
         .map_err(|e| Refusal::new(ErrorCode::Solver, e.to_string()))
 }
 
+/// A stepper over one hold segment of the controller, to `t_end`, with the
+/// joint torques `torque` (its first step tries the whole segment).
+fn segment(
+    sys: System,
+    torque: [f64; 2],
+    t: f64,
+    y: [f64; 4],
+    t_end: f64,
+) -> Result<Dop853<System, 4>, Refusal> {
+    let mut opts = Dopri5Options::with_tol(TOL, TOL).map_err(model_error)?;
+    opts.h_max = Some(H_MAX);
+    opts.h0 = Some((t_end - t).min(H_MAX));
+    let sys = sys.bare().with_forces(Drive {
+        torque,
+        ..*sys.forces()
+    });
+    Dop853::new(sys, t, y, t_end, opts).map_err(|e| Refusal::new(ErrorCode::Solver, e.to_string()))
+}
+
 fn orbit(sys: System, t: f64, y: [f64; 4]) -> Result<Orbit, Refusal> {
     Ok(Orbit {
         stepper: stepper(sys, t, y)?,
         g: y[1].sin(),
         y,
+        torque: [0.0; 2],
+        k: 0,
     })
+}
+
+/// Take the controller's sample `k` of `o` at its stepper's end (time
+/// `t`, state `y`) and start the next hold segment.
+fn sample(
+    sys: System,
+    a: &Active,
+    o: &mut Orbit,
+    t: f64,
+    y: [f64; 4],
+    k: u64,
+) -> Result<(), Refusal> {
+    o.torque = a.torque(&joint_state(&sys, &y));
+    o.k = k + 1;
+    o.stepper = segment(sys, o.torque, t, y, a.sample_time(o.k))?;
+    Ok(())
+}
+
+/// How far the state `(θ1, θ2, ...)` is from upright: the larger of
+/// |θ1 − π| and |θ2 − π|, wrapped, rad.
+pub fn upright(state: &[f64; 4]) -> f64 {
+    wrap(state[0] - PI).abs().max(wrap(state[1] - PI).abs())
 }
 
 impl Sim {
@@ -134,7 +314,86 @@ impl Sim {
             orbits,
             t: 0.0,
             frame: 0,
+            control: ControlSettings::default(),
+            active: None,
+            off_because: None,
         })
+    }
+
+    /// [`Sim::with_rig`] with the controller `control` on from t = 0; where
+    /// it cannot be designed for this model the run starts with it off and
+    /// [`Sim::control_state`] says why.
+    ///
+    /// # Errors
+    /// As [`Sim::with_rig`]; a torque limit out of range.
+    pub fn with_control(
+        scenario: Scenario,
+        rig: Option<Pendulum>,
+        control: ControlSettings,
+    ) -> Result<Self, Refusal> {
+        control.validate()?;
+        let mut sim = Self::with_rig(scenario, rig)?;
+        if let Err(r) = sim.set_control(control) {
+            if r.code != ErrorCode::Design {
+                return Err(r);
+            }
+            sim.control = ControlSettings {
+                mode: ControlMode::Off,
+                ..control
+            };
+            sim.off_because = Some(r.message);
+        }
+        Ok(sim)
+    }
+
+    /// The controller as the `state` message reports it.
+    pub fn control_state(&self) -> ControlState {
+        ControlState {
+            settings: self.control,
+            rate: CONTROL_RATE,
+            off_because: self.off_because.clone(),
+        }
+    }
+
+    /// The controller's settings now.
+    pub fn control(&self) -> &ControlSettings {
+        &self.control
+    }
+
+    /// Switch the controller to `c` from the current time on: designed for
+    /// the run's model (without its damping), sampled from now on.
+    ///
+    /// # Errors
+    /// A limit out of range ([`ErrorCode::Invalid`]) or a design that fails
+    /// ([`ErrorCode::Design`]); the run and its controller are unchanged
+    /// then.
+    pub fn set_control(&mut self, c: ControlSettings) -> Result<(), Refusal> {
+        let a = active(&self.sys.bare(), &c, self.t)?;
+        self.control = c;
+        self.active = a;
+        self.off_because = None;
+        self.restart()
+    }
+
+    /// Restart every pendulum's stepper at the current time from its state
+    /// there, under the current controller (its sample 0 now, where on).
+    fn restart(&mut self) -> Result<(), Refusal> {
+        let (sys, t) = (self.sys, self.t);
+        if let Some(a) = &mut self.active {
+            a.t0 = t;
+        }
+        for o in &mut self.orbits {
+            let y = o.y;
+            match &self.active {
+                Some(a) => sample(sys, a, o, t, y, 0)?,
+                None => {
+                    o.torque = [0.0; 2];
+                    o.stepper = stepper(sys, t, y)?;
+                }
+            }
+            o.g = y[1].sin();
+        }
+        Ok(())
     }
 
     /// The scenario now (with the changes of `set`).
@@ -170,8 +429,19 @@ impl Sim {
                     )
                 })
                 .collect::<Result<_, _>>()?;
+            // The controller, redesigned for the new model; where that
+            // fails it is switched off, and `control_state` says why.
+            let redesigned = match active(&sys.bare(), &self.control, self.t) {
+                Ok(a) => (a, None),
+                Err(r) => (None, Some(r.message)),
+            };
             self.sys = sys;
             self.orbits = orbits;
+            (self.active, self.off_because) = redesigned;
+            if self.off_because.is_some() {
+                self.control.mode = ControlMode::Off;
+            }
+            self.restart()?;
         }
         self.scenario = next;
         Ok(())
@@ -191,6 +461,7 @@ impl Sim {
             .orbits
             .first()
             .map_or([0.0; 4], |o| self.sys.velocity_state(&o.y));
+        let torque = self.orbits.first().map_or([0.0; 2], |o| o.torque);
         Frame {
             t: self.t,
             frame: self.frame,
@@ -198,6 +469,8 @@ impl Sim {
             energy,
             state,
             poincare: Vec::new(),
+            torque,
+            upright: upright(&state),
         }
     }
 
@@ -210,12 +483,16 @@ impl Sim {
         let target = self.t + self.scenario.speed / self.scenario.fps;
         let mut points = Vec::new();
         let sys = self.sys;
+        let active = &self.active;
         for (i, o) in self.orbits.iter_mut().enumerate() {
             let mut steps = 0;
             while o.stepper.t() < target {
                 if o.stepper.finished() {
                     let (t, y) = (o.stepper.t(), *o.stepper.y());
-                    o.stepper = stepper(sys, t, y)?;
+                    match active {
+                        Some(a) => sample(sys, a, o, t, y, o.k)?,
+                        None => o.stepper = stepper(sys, t, y)?,
+                    }
                 }
                 o.stepper
                     .step()
