@@ -216,23 +216,66 @@ impl ControlSettings {
 #[serde(default, deny_unknown_fields)]
 pub struct ControlParams {
     /// See [`ControlSettings::mode`].
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "mode")]
     pub mode: Option<ControlMode>,
     /// See [`ControlSettings::input`].
-    #[serde(skip_serializing_if = "Option::is_none")]
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "input")]
     pub input: Option<ControlInput>,
     /// See [`ControlSettings::limit`]: absent keeps the limit, `null`
     /// removes it, a number sets it.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        deserialize_with = "present"
-    )]
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "limit")]
     pub limit: Option<Option<f64>>,
 }
 
-/// A field that is present (`null` included): `Some` of its value.
-fn present<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
-    Option::<f64>::deserialize(d).map(Some)
+/// One of the names of `table`, or an error naming `field` and the names
+/// allowed (serde's own message for an unknown variant names neither).
+fn one_of<'de, D: serde::Deserializer<'de>, T: Copy>(
+    d: D,
+    field: &str,
+    table: &[(&str, T)],
+) -> Result<Option<T>, D::Error> {
+    let v = serde_json::Value::deserialize(d)?;
+    let found = v
+        .as_str()
+        .and_then(|s| table.iter().find(|(name, _)| *name == s));
+    match found {
+        Some((_, t)) => Ok(Some(*t)),
+        None => {
+            let names: Vec<String> = table.iter().map(|(n, _)| format!("\"{n}\"")).collect();
+            Err(serde::de::Error::custom(format!(
+                "field `{field}` must be one of {}, got {v}",
+                names.join(", ")
+            )))
+        }
+    }
+}
+
+fn mode<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<ControlMode>, D::Error> {
+    one_of(d, "mode", &[("off", ControlMode::Off), ("lqr", ControlMode::Lqr)])
+}
+
+fn input<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<ControlInput>, D::Error> {
+    one_of(
+        d,
+        "input",
+        &[
+            ("shoulder", ControlInput::Shoulder),
+            ("elbow", ControlInput::Elbow),
+            ("both", ControlInput::Both),
+        ],
+    )
+}
+
+/// The limit: present as `null` (no limit) or a number.
+fn limit<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<Option<f64>>, D::Error> {
+    match serde_json::Value::deserialize(d)? {
+        serde_json::Value::Null => Ok(Some(None)),
+        serde_json::Value::Number(n) if n.as_f64().is_some() => Ok(Some(n.as_f64())),
+        v => Err(serde::de::Error::custom(format!(
+            "field `limit` must be a number of N m in (0, {MAX_TORQUE_LIMIT}] or null (no \
+             limit), got {v}"
+        ))),
+    }
 }
 
 /// The controller as the `state` message reports it.
