@@ -6,6 +6,8 @@
 //
 // Checks: the page loads and streams; the canvas changes between two frames;
 // changing a parameter changes the motion; dragging a bob sets a new start;
+// the controller switch: with LQR on, a pendulum let go near the top is
+// caught and held (the readout says so), and with it off again it falls;
 // "many pendulums" runs 200; a narrow screen has no sideways scrolling; the
 // page made no requests outside the server; another site (a rebound DNS name)
 // gets 403 for the page and for the WebSocket.
@@ -105,6 +107,52 @@ try {
     const shown = Number(await page.inputValue("input[name=theta2]"));
     assert.ok(Math.abs(shown - 90) < 3, `form shows ${shown}`);
     assert.match(await S("location.hash"), /theta2=(89|90)\./);
+  });
+
+  await step("the controller switch: LQR catches a pendulum let go near the top", async () => {
+    await page.selectOption("select[name=mode]", "lqr");
+    await waitFor("window.dpend.control && window.dpend.control.mode === 'lqr'");
+    assert.match(await S("location.hash"), /mode=lqr/);
+    // Start upright, held there, then drag the tip 8° off and let go.
+    await page.fill("input[name=theta1]", "180");
+    await page.fill("input[name=theta2]", "180");
+    await page.dispatchEvent("input[name=theta2]", "change");
+    await waitFor("window.dpend.running && Math.abs(window.dpend.scenario.theta1 - Math.PI) < 1e-9 && window.dpend.frame.t > 0.3");
+    await page.click("#play"); // pause
+    await waitFor("window.dpend.running === false");
+    const box = await page.locator("#view").boundingBox();
+    const { tip, target } = await S(`(() => {
+      const d = window.dpend, b = d.frame.bobs, l2 = d.scenario.l2, a = Math.PI + 8 * Math.PI / 180;
+      return { tip: d.toScreen(b[2], b[3]), target: d.toScreen(b[0] + l2 * Math.sin(a), b[1] - l2 * Math.cos(a)) };
+    })()`);
+    await page.mouse.move(box.x + tip[0], box.y + tip[1]);
+    await page.mouse.down();
+    await page.mouse.move(box.x + (tip[0] + target[0]) / 2, box.y + (tip[1] + target[1]) / 2, { steps: 4 });
+    await page.mouse.move(box.x + target[0], box.y + target[1], { steps: 4 });
+    await page.mouse.up();
+    await waitFor("window.dpend.running === true && Math.cos(window.dpend.scenario.theta2 - Math.PI - 8 * Math.PI / 180) > 0.9995");
+    assert.equal(await S("window.dpend.control.mode"), "lqr", "the controller stays on for the new start");
+    // The torques act at once, and are shown.
+    await waitFor("window.dpend.frame.t < 0.5 && window.dpend.frame.torque.some((v) => Math.abs(v) > 0.1)");
+    assert.match(await page.textContent("#torque"), /τ₁ -?\d+\.\d\d, τ₂ -?\d+\.\d\d N m/);
+    await waitFor("window.dpend.caught === true && window.dpend.frame.t > 1", 20000);
+    assert.match(await page.textContent("#caught"), /^caught/);
+    assert.ok(await S("window.dpend.frame.upright < 1 * Math.PI / 180"));
+    // Off again: it falls.
+    await page.selectOption("select[name=mode]", "off");
+    await waitFor("window.dpend.control.mode === 'off'");
+    await waitFor("window.dpend.frame.upright > 1", 30000);
+    assert.equal(await page.textContent("#caught"), "controller off");
+    assert.deepEqual(await S("window.dpend.frame.torque"), [0, 0]);
+  });
+
+  await step("a refused controller says why and changes nothing", async () => {
+    await page.fill("input[name=limit]", "0"); // the page allows 0, the server wants > 0
+    await page.dispatchEvent("input[name=limit]", "change");
+    await waitFor("window.dpend.errors.some((e) => e.field === 'limit')");
+    assert.match(await page.textContent("#status"), /limit must be a finite number in \(0, 1000\]/);
+    assert.equal(await S("window.dpend.control.limit"), null);
+    assert.equal(await page.inputValue("input[name=limit]"), "");
   });
 
   await step("many pendulums: 200 at 1e-6", async () => {

@@ -4,6 +4,15 @@ use crate::error::{note, say};
 use clap::Args;
 use std::net::{IpAddr, Ipv4Addr, SocketAddr};
 
+/// The controller the page starts with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ControllerArg {
+    /// None: the pendulum swings freely.
+    Off,
+    /// LQR about up-up, designed for the page's model (Q = diag(10, 10, 1, 1), R = I, discrete at 500 Hz).
+    Lqr,
+}
+
 /// `dpend serve`.
 #[derive(Debug, Args)]
 pub struct ServeArgs {
@@ -28,6 +37,15 @@ pub struct ServeArgs {
     /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the page offers its model (`rig`), conservative but for the page's damping b1, b2 (the rig's Coulomb friction is not used).
     #[arg(long, value_name = "FILE.yml")]
     pub params: Option<std::path::PathBuf>,
+    /// The controller every page starts with (its switch changes it): off, or LQR about up-up, sampled at 500 Hz, its torque held between samples.
+    #[arg(long, value_enum, default_value_t = ControllerArg::Off)]
+    pub controller: ControllerArg,
+    /// The joints the controller drives: shoulder (a pendubot), elbow (an acrobot) or both.
+    #[arg(long, value_enum, default_value_t = crate::control::InputArg::Both)]
+    pub input: crate::control::InputArg,
+    /// The controller's torque limit on each driven joint, N m, in (0, 1000] (default: none).
+    #[arg(long, value_name = "N_M", allow_hyphen_values = true)]
+    pub torque_limit: Option<f64>,
 }
 
 impl ServeArgs {
@@ -61,11 +79,33 @@ impl ServeArgs {
                 (Some(p), w)
             }
         };
+        use crate::control::InputArg;
+        use dpend_server::protocol::{ControlInput, ControlMode, ControlSettings};
+        let control = ControlSettings {
+            mode: match self.controller {
+                ControllerArg::Off => ControlMode::Off,
+                ControllerArg::Lqr => ControlMode::Lqr,
+            },
+            input: match self.input {
+                InputArg::Shoulder => ControlInput::Shoulder,
+                InputArg::Elbow => ControlInput::Elbow,
+                InputArg::Both => ControlInput::Both,
+            },
+            limit: self.torque_limit,
+        };
+        if control.validate().is_err() {
+            return Err(crate::error::UsageError(format!(
+                "--torque-limit must be a finite number of N m in (0, {}], got {}",
+                dpend_server::protocol::MAX_TORQUE_LIMIT,
+                self.torque_limit.unwrap_or(f64::NAN)
+            )));
+        }
         Ok((
             dpend_server::ServerConfig {
                 allow_hosts: self.allow_host.clone(),
                 allow_origins: self.allow_origin.clone(),
                 rig,
+                control,
                 ..dpend_server::ServerConfig::default()
             },
             warnings,
@@ -150,6 +190,43 @@ mod tests {
             .0
             .allow_hosts
             .is_empty());
+    }
+
+    #[test]
+    fn controller_flags_reach_the_config() {
+        use dpend_server::protocol::{ControlInput, ControlMode, ControlSettings};
+        let (c, _) = parse(&[])
+            .expect("no flags")
+            .config()
+            .expect("valid");
+        assert_eq!(c.control, ControlSettings::default());
+        let (c, _) = parse(&[
+            "--controller",
+            "lqr",
+            "--input",
+            "elbow",
+            "--torque-limit",
+            "6",
+        ])
+        .expect("valid")
+        .config()
+        .expect("valid");
+        assert_eq!(
+            c.control,
+            ControlSettings {
+                mode: ControlMode::Lqr,
+                input: ControlInput::Elbow,
+                limit: Some(6.0),
+            }
+        );
+        for bad in ["-1", "0", "1e6", "inf", "NaN"] {
+            let e = parse(&["--torque-limit", bad])
+                .map_err(|e| e.to_string())
+                .and_then(|a| a.config().map_err(|e| e.to_string()))
+                .expect_err(bad);
+            assert!(e.contains("--torque-limit") && e.contains("(0, 1000]"), "{bad}: {e}");
+        }
+        assert!(parse(&["--controller", "pid"]).is_err());
     }
 
     #[test]

@@ -12,13 +12,17 @@
   // Fields of the scenario and where they live; angles are degrees on the page, radians on the wire.
   const PHYSICS = ["model", "m1", "m2", "l1", "l2", "g", "b1", "b2"];
   const START = ["theta1", "theta2", "omega1", "omega2", "n", "spread"];
+  // The controller's fields (a `control` message; they persist across starts).
+  const CONTROL = ["mode", "input", "limit"];
+  // Caught: this close to upright (rad) and this slow (rad/s).
+  const CAUGHT_ANGLE = 1 * DEG, CAUGHT_SPEED = 0.1;
   const MAX_ROWS = 200000, MAX_POINTS = 40000, MAX_ENERGY = 4000;
 
   // State the end-to-end test reads (window.dpend).
   const S = {
     ws: null, running: true, scenario: null, frame: null, frames: 0,
     trails: [], rows: [], energy: [], points: [], errors: [],
-    drag: null, preview: null, toScreen: null,
+    drag: null, preview: null, toScreen: null, control: null,
   };
   window.dpend = S;
 
@@ -46,11 +50,24 @@
       speedSel.value = v;
     }
   }
+  // The controller's settings: the form <-> a `control` message / the state's `control`.
+  function readControl() {
+    const f = form.elements, v = f.limit.value.trim();
+    return { mode: f.mode.value, input: f.input.value, limit: v === "" ? null : Number(v) };
+  }
+  function writeControl(c) {
+    const f = form.elements;
+    if (c.mode) f.mode.value = c.mode;
+    if (c.input) f.input.value = c.input;
+    if ("limit" in c) f.limit.value = c.limit == null ? "" : c.limit;
+  }
   function fromUrl() {
     const q = new URLSearchParams(location.hash.slice(1) || location.search.slice(1));
     const s = {};
     for (const [k, v] of q) {
       if (k === "model") s.model = v;
+      else if (k === "mode" || k === "input") s[k] = v;
+      else if (k === "limit") s.limit = v === "" ? null : Number(v);
       else if (k === "theta1" || k === "theta2") s[k] = Number(v) * DEG; // degrees in the URL
       else if ([...PHYSICS, ...START, "speed"].includes(k)) s[k] = Number(v);
     }
@@ -63,6 +80,11 @@
     q.set("theta1", round(s.theta1 / DEG, 6));
     q.set("theta2", round(s.theta2 / DEG, 6));
     for (const k of ["omega1", "omega2", "n", "spread", "speed"]) q.set(k, s[k]);
+    const c = readControl();
+    if (c.mode !== "off" || c.input !== "both" || c.limit != null) {
+      q.set("mode", c.mode); q.set("input", c.input);
+      if (c.limit != null) q.set("limit", c.limit);
+    }
     history.replaceState(null, "", "#" + q.toString());
   }
 
@@ -83,7 +105,12 @@
   function connect() {
     const ws = new WebSocket((location.protocol === "https:" ? "wss://" : "ws://") + location.host + "/ws");
     S.ws = ws;
-    ws.onopen = () => { status("connected"); start(); };
+    ws.onopen = () => {
+      status("connected");
+      start();
+      // A controller named in the URL; otherwise the server's (dpend serve --controller).
+      if (fromUrl().mode) send({ type: "control", ...readControl() });
+    };
     ws.onclose = (ev) => {
       const why = ev.reason ? ` (${ev.code}: ${ev.reason})` : "";
       status(`disconnected${why}: reload the page to reconnect`, true);
@@ -98,11 +125,17 @@
         if (m.scenario.model === "rig") writeForm({ m1: m.scenario.m1, m2: m.scenario.m2, l1: m.scenario.l1, l2: m.scenario.l2, g: m.scenario.g });
         S.running = m.running;
         playBtn.textContent = m.running ? "Pause" : "Play";
-        status(m.running ? "running" : "paused");
+        S.control = m.control;
+        writeControl(m.control);
+        for (const k of CONTROL) form.elements[k].classList.remove("bad");
+        if (m.control.off_because) status("controller off: " + m.control.off_because, true);
+        else status(m.running ? "running" : "paused");
       } else if (m.type === "error") {
         S.errors.push(m);
         status("server: " + m.message, true);
         if (m.field && form.elements[m.field]) form.elements[m.field].classList.add("bad");
+        // A refused `control` message changed nothing: show the controller as it is.
+        if (m.field && CONTROL.includes(m.field) && S.control) writeControl(S.control);
       }
     };
   }
@@ -117,12 +150,25 @@
       tr.push(f.bobs[4 * i + 2], f.bobs[4 * i + 3]);
       if (tr.length > 2 * keep) tr.splice(0, tr.length - 2 * keep);
     }
-    if (S.rows.length < MAX_ROWS) S.rows.push([f.t, ...f.state, ...f.bobs.slice(0, 4), f.energy[0]]);
+    if (S.rows.length < MAX_ROWS) S.rows.push([f.t, ...f.state, ...f.bobs.slice(0, 4), f.energy[0], ...f.torque]);
     S.energy.push([f.t, f.energy[0]]);
     if (S.energy.length > MAX_ENERGY) S.energy = S.energy.filter((_, i) => i % 2 === 0);
     for (const p of f.poincare) S.points.push(p);
     if (S.points.length > MAX_POINTS) S.points.splice(0, S.points.length - MAX_POINTS);
     clock.textContent = "t = " + f.t.toFixed(2) + " s";
+    showControl(f);
+  }
+  // The torques, the distance to upright and whether it is caught.
+  function showControl(f) {
+    const on = S.control && S.control.mode !== "off";
+    $("#torque").textContent = `τ₁ ${f.torque[0].toFixed(2)}, τ₂ ${f.torque[1].toFixed(2)} N m`;
+    $("#upright").textContent = `${(f.upright / DEG).toFixed(2)}° from upright`;
+    const still = Math.max(Math.abs(f.state[2]), Math.abs(f.state[3])) < CAUGHT_SPEED;
+    const caught = f.upright < CAUGHT_ANGLE && still;
+    const el = $("#caught");
+    el.className = !on ? "off" : caught ? "yes" : "no";
+    el.textContent = !on ? "controller off" : caught ? "caught: held upright" : "not caught";
+    S.caught = on && caught;
   }
 
   // ---- drawing ----
@@ -184,6 +230,15 @@
     }
     ctx.fillStyle = "#111";
     ctx.beginPath(); ctx.arc(cx, cy, 3 * d, 0, 2 * Math.PI); ctx.fill();
+    // The controller's readout, where the user drags.
+    if (S.control && S.control.mode !== "off" && S.frame && !S.preview) {
+      const f = S.frame;
+      ctx.font = `${12 * d}px sans-serif`;
+      ctx.fillStyle = S.caught ? "#1e7b34" : "#b3261e";
+      const lim = S.control.limit == null ? "" : `, limit ${S.control.limit} N m`;
+      ctx.fillText(`LQR (${S.control.input}${lim}): τ = (${f.torque[0].toFixed(2)}, ${f.torque[1].toFixed(2)}) N m`, 8 * d, 18 * d);
+      ctx.fillText(`${(f.upright / DEG).toFixed(2)}° from upright${S.caught ? ": caught" : ""}`, 8 * d, 34 * d);
+    }
   }
   function axes(ctx, c, xs, ys, xl, yl) {
     const d = window.devicePixelRatio || 1;
@@ -296,7 +351,10 @@
     ev.target.classList.remove("bad");
     if (!ev.target.checkValidity || ev.target.checkValidity()) {
       const s = readForm();
-      if (PHYSICS.includes(name)) {
+      if (CONTROL.includes(name)) {
+        toUrl(s);
+        send({ type: "control", ...readControl() });
+      } else if (PHYSICS.includes(name)) {
         toUrl(s);
         const msg = { type: "set" };
         for (const k of PHYSICS) msg[k] = s[k];
@@ -323,7 +381,7 @@
     }
   });
   $("#csv").addEventListener("click", () => {
-    const head = "t,theta1,theta2,omega1,omega2,x1,y1,x2,y2,energy\n";
+    const head = "t,theta1,theta2,omega1,omega2,x1,y1,x2,y2,energy,tau1,tau2\n";
     const body = S.rows.map((r) => r.join(",")).join("\n");
     const a = document.createElement("a");
     a.href = URL.createObjectURL(new Blob([head + body + "\n"], { type: "text/csv" }));
@@ -340,6 +398,7 @@
   });
 
   writeForm(fromUrl());
+  writeControl(fromUrl());
   connect();
   requestAnimationFrame(loop);
 })();
