@@ -11,6 +11,8 @@ pub enum ControllerArg {
     Off,
     /// LQR about up-up, designed for the page's model (Q = diag(10, 10, 1, 1), R = I, discrete at 500 Hz).
     Lqr,
+    /// Energy swing-up of the acrobot (--input elbow) or the pendubot (--input shoulder), with the public platform's gains, handing over to the LQR near the top.
+    Swingup,
 }
 
 /// `dpend serve`.
@@ -37,7 +39,7 @@ pub struct ServeArgs {
     /// A lab rig's parameter file (YAML; see `dpend simulate --help`): the page offers its model (`rig`), conservative but for the page's damping b1, b2 (the rig's Coulomb friction is not used).
     #[arg(long, value_name = "FILE.yml")]
     pub params: Option<std::path::PathBuf>,
-    /// The controller every page starts with (its switch changes it): off, or LQR about up-up, sampled at 500 Hz, its torque held between samples.
+    /// The controller every page starts with (its switch changes it): off, LQR about up-up, or swing-up; sampled at 500 Hz, its torque held between samples.
     #[arg(long, value_enum, default_value_t = ControllerArg::Off)]
     pub controller: ControllerArg,
     /// The joints the controller drives: shoulder (a pendubot), elbow (an acrobot) or both.
@@ -85,6 +87,7 @@ impl ServeArgs {
             mode: match self.controller {
                 ControllerArg::Off => ControlMode::Off,
                 ControllerArg::Lqr => ControlMode::Lqr,
+                ControllerArg::Swingup => ControlMode::Swingup,
             },
             input: match self.input {
                 InputArg::Shoulder => ControlInput::Shoulder,

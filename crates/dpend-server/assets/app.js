@@ -167,7 +167,7 @@
     const caught = f.upright < CAUGHT_ANGLE && still;
     const el = $("#caught");
     el.className = !on ? "off" : caught ? "yes" : "no";
-    el.textContent = !on ? "controller off" : caught ? "caught: held upright" : "not caught";
+    el.textContent = !on ? "controller off" : caught ? "caught: held upright" : f.law === "swing-up" ? "swinging up" : "not caught";
     S.caught = on && caught;
   }
 
@@ -236,7 +236,8 @@
       ctx.font = `${12 * d}px sans-serif`;
       ctx.fillStyle = S.caught ? "#1e7b34" : "#b3261e";
       const lim = S.control.limit == null ? "" : `, limit ${S.control.limit} N m`;
-      ctx.fillText(`LQR (${S.control.input}${lim}): τ = (${f.torque[0].toFixed(2)}, ${f.torque[1].toFixed(2)}) N m`, 8 * d, 18 * d);
+      const law = f.law === "swing-up" ? "swing-up" : "LQR";
+      ctx.fillText(`${law} (${S.control.input}${lim}): τ = (${f.torque[0].toFixed(2)}, ${f.torque[1].toFixed(2)}) N m`, 8 * d, 18 * d);
       ctx.fillText(`${(f.upright / DEG).toFixed(2)}° from upright${S.caught ? ": caught" : ""}`, 8 * d, 34 * d);
     }
   }

@@ -156,6 +156,10 @@ pub enum ControlMode {
     Off,
     /// LQR about up-up (both links upright), designed for the run's model.
     Lqr,
+    /// Energy swing-up of the acrobot (input `elbow`) or the pendubot
+    /// (`shoulder`), handing over to the LQR near the top
+    /// (`dpend_control::SwingUp` with the public platform's gains).
+    Swingup,
 }
 
 /// Which joints the controller drives.
@@ -176,7 +180,7 @@ pub enum ControlInput {
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct ControlSettings {
-    /// `off` or `lqr` (`off`).
+    /// `off`, `lqr` or `swingup` (`off`).
     pub mode: ControlMode,
     /// `shoulder`, `elbow` or `both` (`both`).
     pub input: ControlInput,
@@ -251,7 +255,15 @@ fn one_of<'de, D: serde::Deserializer<'de>, T: Copy>(
 }
 
 fn mode<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<ControlMode>, D::Error> {
-    one_of(d, "mode", &[("off", ControlMode::Off), ("lqr", ControlMode::Lqr)])
+    one_of(
+        d,
+        "mode",
+        &[
+            ("off", ControlMode::Off),
+            ("lqr", ControlMode::Lqr),
+            ("swingup", ControlMode::Swingup),
+        ],
+    )
 }
 
 fn input<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Option<ControlInput>, D::Error> {
@@ -386,6 +398,9 @@ pub struct Frame {
     /// controller's last sample, clipped to the limit), N m; zero with the
     /// controller off.
     pub torque: [f64; 2],
+    /// Which law drives pendulum 0: `off`, `lqr` or `swing-up` (the
+    /// swing-up's LQR, once it has taken over, is `lqr`).
+    pub law: &'static str,
     /// How far pendulum 0 is from upright: the larger of |θ1 − π| and
     /// |θ2 − π|, wrapped into [0, π], rad.
     pub upright: f64,

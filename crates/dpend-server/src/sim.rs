@@ -17,7 +17,9 @@ use dpend::analysis::linearize::{Input, UP_UP};
 use dpend::analysis::poincare::wrap_angle;
 use dpend::models::{GeneralizedForces, Pendulum, ViscousDamping};
 use dpend::ode::{brent, Dop853, Dopri5Options, Stepper};
-use dpend_control::{design, wrap, LqrController, Target};
+use dpend_control::{
+    design, wrap, Controller, LqrController, SwingUp, SwingUpGains, Target, Underactuated,
+};
 use std::f64::consts::PI;
 
 /// The forces on a pendulum: viscous damping plus the joint torques the
@@ -74,11 +76,37 @@ struct Orbit {
     /// Samples of the controller taken so far (the current segment ends at
     /// the next one, `Active::t0 + k / CONTROL_RATE`).
     k: u64,
+    /// This pendulum's own copy of the controller (the swing-up has a state:
+    /// whether its LQR is in charge).
+    law: Option<Law>,
+}
+
+/// A feedback law of the live view.
+#[derive(Debug, Clone)]
+enum Law {
+    Lqr(LqrController),
+    SwingUp(Box<SwingUp>),
+}
+
+impl Law {
+    fn torque(&mut self, t: f64, x: &[f64; 4]) -> [f64; 2] {
+        match self {
+            Law::Lqr(c) => c.torque(t, x),
+            Law::SwingUp(c) => c.torque(t, x),
+        }
+    }
+    fn mode(&self) -> &'static str {
+        match self {
+            Law::Lqr(c) => c.mode(),
+            Law::SwingUp(c) => c.mode(),
+        }
+    }
 }
 
 /// The controller of a run, while on.
 struct Active {
-    lqr: LqrController,
+    /// The law as designed (each pendulum runs a copy).
+    law: Law,
     /// Torque limit per joint, N m (infinite: none); 0 on a joint not driven.
     limit: [f64; 2],
     /// When it was switched on (its first sample), s.
@@ -86,10 +114,11 @@ struct Active {
 }
 
 impl Active {
-    /// The torques at the joint state `x`: the LQR's, a non-finite one
-    /// taken as 0, clipped to the limit.
-    fn torque(&self, x: &[f64; 4]) -> [f64; 2] {
-        let u = self.lqr.torque_of_error(&self.lqr.error(x));
+    /// The torques of `law` at time `t` and the joint state `x`, a
+    /// non-finite one taken as 0, clipped to the limit.
+    fn torque(&self, law: &mut Law, t: f64, x: &[f64; 4]) -> [f64; 2] {
+        // The law's time starts when it was switched on (the swing-up's kick).
+        let u = law.torque(t - self.t0, x);
         [0, 1].map(|i| {
             // Not `clamp`, which panics on a NaN bound.
             let c = if u[i].is_finite() { u[i] } else { 0.0 };
@@ -143,6 +172,14 @@ fn active(p: &Pendulum, c: &ControlSettings, t0: f64) -> Result<Option<Active>, 
     let m = if input == Input::Both { 2 } else { 1 };
     let q = nalgebra::DMatrix::from_diagonal(&nalgebra::DVector::from_row_slice(&LQR_Q));
     let r = nalgebra::DMatrix::identity(m, m) * LQR_R;
+    let refusal = |what: &str, e: &dyn std::fmt::Display| Refusal {
+        code: ErrorCode::Design,
+        field: Some("input".into()),
+        message: format!(
+            "no {what} with input {} for this model: {e}",
+            input_name(c.input)
+        ),
+    };
     let lqr = design(
         p,
         Target::Equilibrium(UP_UP),
@@ -151,17 +188,29 @@ fn active(p: &Pendulum, c: &ControlSettings, t0: f64) -> Result<Option<Active>, 
         &r,
         Some(1.0 / CONTROL_RATE),
     )
-    .map_err(|e| Refusal {
-        code: ErrorCode::Design,
-        field: Some("input".into()),
-        message: format!(
-            "no LQR about up-up with input {} for this model: {e}",
-            input_name(c.input)
-        ),
-    })?;
+    .map_err(|e| refusal("LQR about up-up", &e))?;
+    let law = match c.mode {
+        ControlMode::Swingup => {
+            let (kind, gains) = match c.input {
+                ControlInput::Elbow => (Underactuated::Acrobot, SwingUpGains::PLATFORM_ACROBOT),
+                ControlInput::Shoulder => {
+                    (Underactuated::Pendubot, SwingUpGains::PLATFORM_PENDUBOT)
+                }
+                ControlInput::Both => {
+                    return Err(refusal(
+                        "swing-up",
+                        &"it drives one joint: input elbow (an acrobot) or shoulder (a pendubot)",
+                    ))
+                }
+            };
+            let s = SwingUp::new(*p, kind, gains, &lqr).map_err(|e| refusal("swing-up", &e))?;
+            Law::SwingUp(Box::new(s))
+        }
+        _ => Law::Lqr(LqrController::new(&lqr)),
+    };
     let l = c.limit.unwrap_or(f64::INFINITY);
     Ok(Some(Active {
-        lqr: LqrController::new(&lqr),
+        law,
         limit: mask.map(|driven: bool| if driven { l } else { 0.0 }),
         t0,
     }))
@@ -249,6 +298,7 @@ fn orbit(sys: System, t: f64, y: [f64; 4]) -> Result<Orbit, Refusal> {
         y,
         torque: [0.0; 2],
         k: 0,
+        law: None,
     })
 }
 
@@ -262,7 +312,8 @@ fn sample(
     y: [f64; 4],
     k: u64,
 ) -> Result<(), Refusal> {
-    o.torque = a.torque(&joint_state(&sys, &y));
+    let law = o.law.get_or_insert_with(|| a.law.clone());
+    o.torque = a.torque(law, t, &joint_state(&sys, &y));
     o.k = k + 1;
     o.stepper = segment(sys, o.torque, t, y, a.sample_time(o.k))?;
     Ok(())
@@ -384,6 +435,7 @@ impl Sim {
         }
         for o in &mut self.orbits {
             let y = o.y;
+            o.law = None;
             match &self.active {
                 Some(a) => sample(sys, a, o, t, y, 0)?,
                 None => {
@@ -462,6 +514,11 @@ impl Sim {
             .first()
             .map_or([0.0; 4], |o| self.sys.velocity_state(&o.y));
         let torque = self.orbits.first().map_or([0.0; 2], |o| o.torque);
+        let law = self
+            .orbits
+            .first()
+            .and_then(|o| o.law.as_ref())
+            .map_or("off", Law::mode);
         Frame {
             t: self.t,
             frame: self.frame,
@@ -470,6 +527,7 @@ impl Sim {
             state,
             poincare: Vec::new(),
             torque,
+            law,
             upright: upright(&state),
         }
     }

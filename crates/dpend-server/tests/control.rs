@@ -46,8 +46,16 @@ fn lqr(input: ControlInput, limit: Option<f64>) -> ControlSettings {
     }
 }
 
+/// The public benchmark's platform (`examples/acrobot.toml`: design C.0 to
+/// seven digits, no rotors, no friction), as `dpend serve --params` gives it.
 fn platform() -> Option<dpend::models::Pendulum> {
-    Some(RigParams::dfki_c0().pendulum().expect("the platform's rig"))
+    Some(RigParams::platform().pendulum().expect("the platform's rig"))
+}
+
+/// The real rig of `data/dfki/model_parameters.yml` (design C.0 with its
+/// motors' rotors).
+fn dfki_rig() -> Option<dpend::models::Pendulum> {
+    Some(RigParams::dfki_c0().pendulum().expect("the rig"))
 }
 
 /// Caught: never farther than `reach` from upright, within 1e-6 rad of it
@@ -78,40 +86,44 @@ fn released_5_degrees_from_upright_the_lqr_catches_it_and_without_it_it_falls() 
 
 #[test]
 fn the_platforms_acrobot_and_pendubot_are_caught_under_6_n_m() {
-    // The platform of the public benchmark (examples/acrobot.toml, the
-    // rig's design C.0), as `dpend serve --params` would give it.
-    for (input, d1, d2) in [
-        (ControlInput::Elbow, 5.0, 5.0),
-        (ControlInput::Elbow, 5.0, 0.0),
-        (ControlInput::Elbow, 0.0, 5.0),
-        (ControlInput::Shoulder, 5.0, 0.0),
-        (ControlInput::Both, -5.0, 5.0),
-    ] {
-        let s = released(Model::Rig, d1, d2);
-        let mut sim = Sim::with_control(s, platform(), lqr(input, Some(6.0))).expect("sim");
-        let rows = run(&mut sim, 10.0);
-        // The acrobot swings far (1.2 rad) on its way back up.
-        assert_caught(&rows, 1.5, &format!("{input:?}, ({d1}, {d2})°"));
-        let idle = match input {
-            ControlInput::Elbow => Some(0),
-            ControlInput::Shoulder => Some(1),
-            ControlInput::Both => None,
-        };
-        for r in &rows {
-            assert!(r.2.iter().all(|t| t.abs() <= 6.0), "{:?} over the limit", r.2);
-            if let Some(j) = idle {
-                assert_eq!(r.2[j], 0.0, "a joint not driven got torque");
+    // The benchmark's platform, and the real rig with its rotors.
+    for (rig, name) in [(platform(), "platform"), (dfki_rig(), "dfki rig")] {
+        for (input, d1, d2) in [
+            (ControlInput::Elbow, 5.0, 5.0),
+            (ControlInput::Elbow, 5.0, 0.0),
+            (ControlInput::Elbow, 0.0, 5.0),
+            (ControlInput::Shoulder, 5.0, 0.0),
+            (ControlInput::Both, -5.0, 5.0),
+        ] {
+            let s = released(Model::Rig, d1, d2);
+            let mut sim = Sim::with_control(s, rig, lqr(input, Some(6.0))).expect("sim");
+            let rows = run(&mut sim, 10.0);
+            // The acrobot swings far (1.2 rad) on its way back up.
+            assert_caught(&rows, 1.5, &format!("{name}, {input:?}, ({d1}, {d2})°"));
+            let idle = match input {
+                ControlInput::Elbow => Some(0),
+                ControlInput::Shoulder => Some(1),
+                ControlInput::Both => None,
+            };
+            for r in &rows {
+                assert!(r.2.iter().all(|t| t.abs() <= 6.0), "{:?} over the limit", r.2);
+                if let Some(j) = idle {
+                    assert_eq!(r.2[j], 0.0, "a joint not driven got torque");
+                }
             }
         }
+        // Without it, it falls.
+        let s = released(Model::Rig, 5.0, 5.0);
+        let mut off = Sim::with_control(s, rig, ControlSettings::default()).expect("sim");
+        let rows = run(&mut off, 10.0);
+        assert!(rows.iter().map(|r| r.1).fold(0.0, f64::max) > 2.5, "{name}");
     }
-    // The elbow saturates at 6 N m on the way.
+    // Under a 1 N m limit the elbow saturates and does not catch it.
     let s = released(Model::Rig, 5.0, 5.0);
-    let mut sim = Sim::with_control(s, platform(), lqr(ControlInput::Elbow, Some(6.0))).expect("sim");
-    let rows = run(&mut sim, 2.0);
-    assert!(rows.iter().any(|r| r.2[1].abs() == 6.0));
-    // Without it the platform falls too.
-    let mut off = Sim::with_control(s, platform(), ControlSettings::default()).expect("sim");
-    let rows = run(&mut off, 10.0);
+    let c = lqr(ControlInput::Elbow, Some(1.0));
+    let mut sim = Sim::with_control(s, platform(), c).expect("sim");
+    let rows = run(&mut sim, 10.0);
+    assert!(rows.iter().any(|r| r.2[1].abs() == 1.0));
     assert!(rows.iter().map(|r| r.1).fold(0.0, f64::max) > 2.5);
 }
 
@@ -265,4 +277,50 @@ fn bad_control_messages_are_refused_naming_the_field() {
             assert!(r.message.contains(field) && r.message.contains(says), "{text}: {r:?}");
         }
     }
+}
+
+#[test]
+fn the_platforms_acrobot_and_pendubot_swing_up_from_hanging_and_are_caught() {
+    for input in [ControlInput::Elbow, ControlInput::Shoulder] {
+        let s = Scenario {
+            model: Model::Rig,
+            theta1: 0.0,
+            theta2: 0.0,
+            ..Scenario::default()
+        };
+        let c = ControlSettings {
+            mode: ControlMode::Swingup,
+            input,
+            limit: Some(6.0),
+        };
+        let mut sim = Sim::with_control(s, platform(), c).expect("sim");
+        assert_eq!(sim.control().mode, ControlMode::Swingup);
+        let mut laws = Vec::new();
+        let frames = 900;
+        let mut rows = Vec::new();
+        for _ in 0..frames {
+            let f = sim.advance().expect("steps");
+            laws.push(f.law);
+            rows.push((f.t, f.upright, f.torque));
+        }
+        assert_eq!(laws[0], "swing-up", "{input:?}");
+        assert_eq!(laws[frames - 1], "lqr", "{input:?}: the LQR has taken over");
+        let end = rows.iter().rev().take(180).map(|r| r.1).fold(0.0, f64::max);
+        assert!(end < 1e-6, "{input:?}: {end} rad from upright at the end");
+        assert!(rows.iter().all(|r| r.2.iter().all(|t| t.abs() <= 6.0)));
+        let up = rows.iter().position(|r| r.1 < 0.1).expect("it comes up");
+        println!("{input:?}: within 0.1 rad of upright from t = {:.2} s", rows[up].0);
+    }
+    // Both joints is not a swing-up of this kind.
+    let s = released(Model::Rig, 5.0, 5.0);
+    let mut sim = Sim::with_control(s, platform(), ControlSettings::default()).expect("sim");
+    let e = sim
+        .set_control(ControlSettings {
+            mode: ControlMode::Swingup,
+            input: ControlInput::Both,
+            limit: Some(6.0),
+        })
+        .expect_err("both");
+    assert_eq!(e.code, ErrorCode::Design);
+    assert!(e.message.contains("elbow") && e.message.contains("input"), "{}", e.message);
 }
