@@ -117,9 +117,12 @@ try {
     await page.fill("input[name=theta1]", "180");
     await page.fill("input[name=theta2]", "180");
     await page.dispatchEvent("input[name=theta2]", "change");
-    await waitFor("window.dpend.running && Math.abs(window.dpend.scenario.theta1 - Math.PI) < 1e-9 && window.dpend.frame.t > 0.3");
+    // (The frames of the run before may still come in: wait for the new run's.)
+    await waitFor("window.dpend.running && Math.abs(window.dpend.frame.state[0] - Math.PI) < 1e-6 && Math.abs(window.dpend.frame.state[1] - Math.PI) < 1e-6 && window.dpend.frame.t > 0.3");
     await page.click("#play"); // pause
     await waitFor("window.dpend.running === false");
+    // Filling the form scrolled the page: bring the canvas back into view.
+    await page.evaluate(() => window.scrollTo(0, 0));
     const box = await page.locator("#view").boundingBox();
     const { tip, target } = await S(`(() => {
       const d = window.dpend, b = d.frame.bobs, l2 = d.scenario.l2, a = Math.PI + 8 * Math.PI / 180;
