@@ -198,10 +198,7 @@ mod tests {
     #[test]
     fn controller_flags_reach_the_config() {
         use dpend_server::protocol::{ControlInput, ControlMode, ControlSettings};
-        let (c, _) = parse(&[])
-            .expect("no flags")
-            .config()
-            .expect("valid");
+        let (c, _) = parse(&[]).expect("no flags").config().expect("valid");
         assert_eq!(c.control, ControlSettings::default());
         let (c, _) = parse(&[
             "--controller",
@@ -227,7 +224,10 @@ mod tests {
                 .map_err(|e| e.to_string())
                 .and_then(|a| a.config().map_err(|e| e.to_string()))
                 .expect_err(bad);
-            assert!(e.contains("--torque-limit") && e.contains("(0, 1000]"), "{bad}: {e}");
+            assert!(
+                e.contains("--torque-limit") && e.contains("(0, 1000]"),
+                "{bad}: {e}"
+            );
         }
         assert!(parse(&["--controller", "pid"]).is_err());
     }

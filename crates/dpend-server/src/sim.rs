@@ -191,18 +191,17 @@ fn active(p: &Pendulum, c: &ControlSettings, t0: f64) -> Result<Option<Active>, 
     .map_err(|e| refusal("LQR about up-up", &e))?;
     let law = match c.mode {
         ControlMode::Swingup => {
-            let (kind, gains) = match c.input {
-                ControlInput::Elbow => (Underactuated::Acrobot, SwingUpGains::PLATFORM_ACROBOT),
-                ControlInput::Shoulder => {
-                    (Underactuated::Pendubot, SwingUpGains::PLATFORM_PENDUBOT)
-                }
-                ControlInput::Both => {
-                    return Err(refusal(
+            let (kind, gains) =
+                match c.input {
+                    ControlInput::Elbow => (Underactuated::Acrobot, SwingUpGains::PLATFORM_ACROBOT),
+                    ControlInput::Shoulder => {
+                        (Underactuated::Pendubot, SwingUpGains::PLATFORM_PENDUBOT)
+                    }
+                    ControlInput::Both => return Err(refusal(
                         "swing-up",
                         &"it drives one joint: input elbow (an acrobot) or shoulder (a pendubot)",
-                    ))
-                }
-            };
+                    )),
+                };
             let s = SwingUp::new(*p, kind, gains, &lqr).map_err(|e| refusal("swing-up", &e))?;
             Law::SwingUp(Box::new(s))
         }

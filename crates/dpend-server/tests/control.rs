@@ -49,7 +49,11 @@ fn lqr(input: ControlInput, limit: Option<f64>) -> ControlSettings {
 /// The public benchmark's platform (`examples/acrobot.toml`: design C.0 to
 /// seven digits, no rotors, no friction), as `dpend serve --params` gives it.
 fn platform() -> Option<dpend::models::Pendulum> {
-    Some(RigParams::platform().pendulum().expect("the platform's rig"))
+    Some(
+        RigParams::platform()
+            .pendulum()
+            .expect("the platform's rig"),
+    )
 }
 
 /// The real rig of `data/dfki/model_parameters.yml` (design C.0 with its
@@ -64,7 +68,10 @@ fn assert_caught(rows: &[Row], reach: f64, what: &str) {
     let far = rows.iter().map(|r| r.1).fold(0.0, f64::max);
     let end = rows.iter().rev().take(180).map(|r| r.1).fold(0.0, f64::max);
     assert!(far < reach, "{what}: {far} rad from upright at worst");
-    assert!(end < 1e-6, "{what}: still {end} rad from upright at the end");
+    assert!(
+        end < 1e-6,
+        "{what}: still {end} rad from upright at the end"
+    );
 }
 
 #[test]
@@ -106,7 +113,11 @@ fn the_platforms_acrobot_and_pendubot_are_caught_under_6_n_m() {
                 ControlInput::Both => None,
             };
             for r in &rows {
-                assert!(r.2.iter().all(|t| t.abs() <= 6.0), "{:?} over the limit", r.2);
+                assert!(
+                    r.2.iter().all(|t| t.abs() <= 6.0),
+                    "{:?} over the limit",
+                    r.2
+                );
                 if let Some(j) = idle {
                     assert_eq!(r.2[j], 0.0, "a joint not driven got torque");
                 }
@@ -260,21 +271,69 @@ fn control_messages_round_trip() {
 #[test]
 fn bad_control_messages_are_refused_naming_the_field() {
     for (text, code, field, says) in [
-        (r#"{"type":"control","mode":"pid"}"#, ErrorCode::Malformed, "mode", "\"lqr\""),
-        (r#"{"type":"control","mode":3}"#, ErrorCode::Malformed, "mode", "\"off\""),
-        (r#"{"type":"control","input":"knee"}"#, ErrorCode::Malformed, "input", "\"elbow\""),
-        (r#"{"type":"control","limit":-1}"#, ErrorCode::Invalid, "limit", "(0, 1000]"),
-        (r#"{"type":"control","limit":0}"#, ErrorCode::Invalid, "limit", "(0, 1000]"),
-        (r#"{"type":"control","limit":1e6}"#, ErrorCode::Invalid, "limit", "(0, 1000]"),
-        (r#"{"type":"control","limit":"6"}"#, ErrorCode::Malformed, "limit", "null"),
-        (r#"{"type":"control","limit":1e400}"#, ErrorCode::Malformed, "", ""),
-        (r#"{"type":"control","gain":1}"#, ErrorCode::Malformed, "gain", "gain"),
+        (
+            r#"{"type":"control","mode":"pid"}"#,
+            ErrorCode::Malformed,
+            "mode",
+            "\"lqr\"",
+        ),
+        (
+            r#"{"type":"control","mode":3}"#,
+            ErrorCode::Malformed,
+            "mode",
+            "\"off\"",
+        ),
+        (
+            r#"{"type":"control","input":"knee"}"#,
+            ErrorCode::Malformed,
+            "input",
+            "\"elbow\"",
+        ),
+        (
+            r#"{"type":"control","limit":-1}"#,
+            ErrorCode::Invalid,
+            "limit",
+            "(0, 1000]",
+        ),
+        (
+            r#"{"type":"control","limit":0}"#,
+            ErrorCode::Invalid,
+            "limit",
+            "(0, 1000]",
+        ),
+        (
+            r#"{"type":"control","limit":1e6}"#,
+            ErrorCode::Invalid,
+            "limit",
+            "(0, 1000]",
+        ),
+        (
+            r#"{"type":"control","limit":"6"}"#,
+            ErrorCode::Malformed,
+            "limit",
+            "null",
+        ),
+        (
+            r#"{"type":"control","limit":1e400}"#,
+            ErrorCode::Malformed,
+            "",
+            "",
+        ),
+        (
+            r#"{"type":"control","gain":1}"#,
+            ErrorCode::Malformed,
+            "gain",
+            "gain",
+        ),
     ] {
         let r = decoded(text).expect_err(text);
         assert_eq!(r.code, code, "{text}: {r:?}");
         if !field.is_empty() {
             assert_eq!(r.field.as_deref(), Some(field), "{text}: {r:?}");
-            assert!(r.message.contains(field) && r.message.contains(says), "{text}: {r:?}");
+            assert!(
+                r.message.contains(field) && r.message.contains(says),
+                "{text}: {r:?}"
+            );
         }
     }
 }
@@ -309,7 +368,10 @@ fn the_platforms_acrobot_and_pendubot_swing_up_from_hanging_and_are_caught() {
         assert!(end < 1e-6, "{input:?}: {end} rad from upright at the end");
         assert!(rows.iter().all(|r| r.2.iter().all(|t| t.abs() <= 6.0)));
         let up = rows.iter().position(|r| r.1 < 0.1).expect("it comes up");
-        println!("{input:?}: within 0.1 rad of upright from t = {:.2} s", rows[up].0);
+        println!(
+            "{input:?}: within 0.1 rad of upright from t = {:.2} s",
+            rows[up].0
+        );
     }
     // Both joints is not a swing-up of this kind.
     let s = released(Model::Rig, 5.0, 5.0);
@@ -322,5 +384,9 @@ fn the_platforms_acrobot_and_pendubot_swing_up_from_hanging_and_are_caught() {
         })
         .expect_err("both");
     assert_eq!(e.code, ErrorCode::Design);
-    assert!(e.message.contains("elbow") && e.message.contains("input"), "{}", e.message);
+    assert!(
+        e.message.contains("elbow") && e.message.contains("input"),
+        "{}",
+        e.message
+    );
 }

@@ -410,3 +410,102 @@ async fn shutdown_closes_clients() {
     .await;
     assert!(closed.is_ok(), "client not closed on shutdown");
 }
+
+/// The next frame at or after simulated time `t`, and the largest
+/// `upright` of the frames up to it.
+async fn frame_at(ws: &mut Ws, t: f64) -> (Value, f64) {
+    let mut far: f64 = 0.0;
+    loop {
+        let f = next_of(ws, "frame").await;
+        far = far.max(f["upright"].as_f64().expect("upright"));
+        if f["t"].as_f64().expect("t") >= t {
+            return (f, far);
+        }
+    }
+}
+
+/// The controller switch over the socket: a server started with LQR on
+/// (`dpend serve --controller lqr`) catches a pendulum released 5° from
+/// upright; bad `control` messages get an error naming the field and the
+/// connection goes on; switched off, the pendulum falls.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_controller_switch_catches_a_pendulum_and_off_it_falls() {
+    use dpend_server::protocol::{ControlInput, ControlMode, ControlSettings};
+    let config = dpend_server::ServerConfig {
+        control: ControlSettings {
+            mode: ControlMode::Lqr,
+            input: ControlInput::Both,
+            limit: None,
+        },
+        ..dpend_server::ServerConfig::default()
+    };
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
+    let addr = listener.local_addr().expect("addr");
+    let (tx, rx) = tokio::sync::oneshot::channel::<()>();
+    tokio::spawn(serve(listener, AppState::with_config(config), async move {
+        let _ = rx.await;
+    }));
+    let mut ws = connect(&format!("ws://{addr}/ws")).await;
+
+    send(&mut ws, json!({"type":"control","mode":"off"})).await;
+    let e = next_of(&mut ws, "error").await;
+    assert_eq!(e["code"], "no_run");
+
+    let up = std::f64::consts::PI + 5f64.to_radians();
+    send(
+        &mut ws,
+        json!({"type":"start","theta1":up,"theta2":up,"speed":16,"fps":120}),
+    )
+    .await;
+    let st = next_of(&mut ws, "state").await;
+    assert_eq!(st["control"]["mode"], "lqr", "{st}");
+    assert_eq!(st["control"]["input"], "both");
+    assert_eq!(st["control"]["limit"], Value::Null);
+    assert_eq!(st["control"]["rate"], 500.0);
+    let f0 = next_of(&mut ws, "frame").await;
+    assert_eq!(f0["law"], "lqr");
+    assert!(f0["torque"][0].as_f64().expect("τ1").abs() > 0.1, "{f0}");
+
+    for (msg, code, field) in [
+        (json!({"type":"control","mode":"pid"}), "malformed", "mode"),
+        (
+            json!({"type":"control","input":"knee"}),
+            "malformed",
+            "input",
+        ),
+        (json!({"type":"control","limit":-1}), "invalid", "limit"),
+    ] {
+        send(&mut ws, msg).await;
+        let e = next_of(&mut ws, "error").await;
+        assert_eq!(
+            (e["code"].as_str(), e["field"].as_str()),
+            (Some(code), Some(field)),
+            "{e}"
+        );
+    }
+    let (f, far) = frame_at(&mut ws, 8.0).await;
+    assert!(far < 0.1, "{far} rad from upright at worst");
+    assert!(f["upright"].as_f64().expect("upright") < 1e-6, "{f}");
+
+    // A limit alone keeps the mode; then off, and it falls.
+    send(&mut ws, json!({"type":"control","limit":30})).await;
+    let st = next_of(&mut ws, "state").await;
+    assert_eq!(
+        (
+            st["control"]["mode"].as_str(),
+            st["control"]["limit"].as_f64()
+        ),
+        (Some("lqr"), Some(30.0))
+    );
+    send(&mut ws, json!({"type":"control","mode":"off"})).await;
+    let st = next_of(&mut ws, "state").await;
+    assert_eq!(st["control"]["mode"], "off");
+    let t = st["t"].as_f64().expect("t");
+    let (f, far) = frame_at(&mut ws, t + 15.0).await;
+    assert!(far > 2.5, "only {far} rad from upright");
+    assert_eq!(f["torque"], json!([0.0, 0.0]));
+    assert_eq!(f["law"], "off");
+    let _ = tx.send(());
+}
