@@ -259,6 +259,11 @@ pub fn protocol(data: &[u8]) {
                     let _ = sim.set(&p);
                 }
             }
+            ClientMsg::Control(p) => {
+                if let Some(sim) = sim.as_mut() {
+                    let _ = sim.set_control(sim.control().apply(&p));
+                }
+            }
             ClientMsg::Pause {} | ClientMsg::Resume {} => {}
         }
         // A frame of a small run (a run of hundreds of pendulums is only

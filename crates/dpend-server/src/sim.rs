@@ -84,7 +84,7 @@ struct Orbit {
 /// A feedback law of the live view.
 #[derive(Debug, Clone)]
 enum Law {
-    Lqr(LqrController),
+    Lqr(Box<LqrController>),
     SwingUp(Box<SwingUp>),
 }
 
@@ -205,7 +205,7 @@ fn active(p: &Pendulum, c: &ControlSettings, t0: f64) -> Result<Option<Active>, 
             let s = SwingUp::new(*p, kind, gains, &lqr).map_err(|e| refusal("swing-up", &e))?;
             Law::SwingUp(Box::new(s))
         }
-        _ => Law::Lqr(LqrController::new(&lqr)),
+        _ => Law::Lqr(Box::new(LqrController::new(&lqr))),
     };
     let l = c.limit.unwrap_or(f64::INFINITY);
     Ok(Some(Active {

@@ -4,7 +4,7 @@
 //! of its table); in-range scenarios are accepted as sent.
 
 use dpend_server::protocol::{
-    decode, ClientMsg, CloseCode, Incoming, Rejection, Scenario, MAX_CLOSE_REASON,
+    decode, ClientMsg, CloseCode, ControlSettings, Incoming, Rejection, Scenario, MAX_CLOSE_REASON,
 };
 use proptest::prelude::*;
 use std::sync::OnceLock;
@@ -52,6 +52,7 @@ fn the_tables_are_found_and_match_the_code() {
         "no_run",
         "solver",
         "binary",
+        "design",
     ] {
         assert!(errors.iter().any(|e| e == code), "{code} not in {errors:?}");
     }
@@ -79,6 +80,10 @@ fn check(msg: Incoming<'_>, max: usize) {
         Ok(ClientMsg::Set(p)) => {
             assert!(bytes.len() <= max && text);
             assert!(p.apply(Scenario::default()).validate().is_ok());
+        }
+        Ok(ClientMsg::Control(p)) => {
+            assert!(bytes.len() <= max && text);
+            assert!(ControlSettings::default().apply(&p).validate().is_ok());
         }
         Ok(_) => assert!(bytes.len() <= max && text),
         Err(Rejection::Answer(r)) => {
@@ -109,10 +114,10 @@ fn check(msg: Incoming<'_>, max: usize) {
 
 const FIELDS: &[&str] = &[
     "model", "m1", "m2", "l1", "l2", "g", "b1", "b2", "theta1", "theta2", "omega1", "omega2", "n",
-    "spread", "speed", "fps", "type", "pad", "", "M1",
+    "spread", "speed", "fps", "type", "pad", "", "M1", "mode", "input", "limit",
 ];
 const TYPES: &[&str] = &[
-    "start", "pause", "resume", "reset", "set", "Start", "jump", "", "stop",
+    "start", "pause", "resume", "reset", "set", "Start", "jump", "", "stop", "control",
 ];
 
 fn json_string() -> impl Strategy<Value = String> {
@@ -122,6 +127,9 @@ fn json_string() -> impl Strategy<Value = String> {
             &[
                 "point-mass",
                 "rods",
+                "lqr",
+                "swingup",
+                "elbow",
                 "POINT-MASS",
                 "\\u0000",
                 "\\ud800",
