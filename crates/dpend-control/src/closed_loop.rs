@@ -9,15 +9,34 @@
 //! follows the command as a first-order lag, `τ̇ = (τ_cmd − τ)/T`, solved
 //! exactly within each hold. Torque noise (seeded, per sample) is added at
 //! the joints. Friction acts on the plant only — the controller's model is
-//! whatever the controller was built with. The plant is integrated with
-//! classic RK4 at `substeps` steps per hold segment, every segment ending at
-//! the instants where the applied torque changes, so no step straddles a
-//! jump.
+//! whatever the controller was built with. With viscous friction and the
+//! smooth Coulomb laws the plant is integrated with classic RK4 at
+//! `substeps` steps per hold segment, every segment ending at the instants
+//! where the applied torque changes, so no step straddles a jump.
+//!
+//! *The exact stick–slip plant.* With the exact law (a joint with a
+//! breakaway torque) the plant is `dpend-hybrid`'s automaton instead: on
+//! each piece between two instants where the applied torque jumps (a
+//! sample, a delayed command landing) the torque is known in closed form —
+//! the held command `τ_c` plus the sample's torque noise, or through the
+//! motor's lag `τ(t) = τ_c + (τ(t0) − τ_c) e^{−(t − t0)/T}` — and is handed
+//! to the automaton as its external joint torque
+//! ([`dpend_hybrid::JointInput`]), which integrates that piece with Dopri5
+//! (`tolerance`) and locates every stick and breakaway inside it as an
+//! event, exactly as for an open-loop drive. At the piece's start the modes
+//! of the joints at rest are decided afresh from the torque balance under
+//! the new torque (a torque jump can break a stuck joint loose, or let a
+//! stopped one stick). The lag's exponential is smooth inside a piece, so
+//! nothing is approximated there: its curvature bound enters the search for
+//! a breakaway between step ends while both joints are stuck.
 
 use crate::controller::Controller;
 use crate::lqr::ControlError;
 use dpend_analysis::linearize::Input;
-use dpend_models::{Friction, FrictionLaw, GeneralizedForces, Pendulum};
+use dpend_hybrid::{decide, HybridError, HybridPendulum, JointInput, Mode, Record, State, Switch};
+use dpend_models::{Drives, Friction, FrictionLaw, GeneralizedForces, Pendulum};
+use dpend_ode::Output;
+use std::ops::ControlFlow;
 use dpend_ode::System;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -25,6 +44,10 @@ use rand_distr::{Distribution, Normal};
 
 /// The most samples one run may have (its [`Trace`] is held in memory).
 pub const MAX_SAMPLES: usize = 2_000_000;
+
+/// The most stick–slip mode switches one run may record (they are held in
+/// its [`Trace`]).
+pub const MAX_SWITCHES: usize = 2_000_000;
 
 /// Measurement and actuation noise: standard deviations.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -56,8 +79,11 @@ pub struct LoopOptions {
     pub noise: Noise,
     /// Seed of the noise.
     pub seed: u64,
-    /// RK4 steps per hold segment (>= 1).
+    /// RK4 steps per hold segment (>= 1; smooth friction laws).
     pub substeps: usize,
+    /// Relative and absolute tolerance of the exact stick–slip plant's
+    /// Dopri5 (in [1e-14, 1e-2]; unused by the RK4 plant).
+    pub tolerance: f64,
 }
 
 impl Default for LoopOptions {
@@ -72,6 +98,7 @@ impl Default for LoopOptions {
             noise: Noise::default(),
             seed: 0,
             substeps: 2,
+            tolerance: 1e-10,
         }
     }
 }
@@ -149,6 +176,13 @@ impl LoopOptions {
         if self.substeps == 0 || self.substeps > 10_000 {
             return bad("substeps", self.substeps as f64, "must be in 1..=10000");
         }
+        if !(self.tolerance >= 1e-14 && self.tolerance <= 1e-2) {
+            return bad(
+                "tolerance",
+                self.tolerance,
+                "must be a number in [1e-14, 1e-2] (rtol = atol of the stick-slip plant)",
+            );
+        }
         Ok(())
     }
 }
@@ -158,9 +192,18 @@ impl LoopOptions {
 pub struct Plant {
     /// The model (rotors and all).
     pub pendulum: Pendulum,
-    /// Joint friction: viscous and a smooth Coulomb law (`tanh` or the rig's
-    /// `atan`); the exact stick–slip law is refused.
+    /// Joint friction: viscous, a smooth Coulomb law (`tanh` or the rig's
+    /// `atan`), or the exact stick–slip law (joints lock and unlock).
     pub friction: Friction,
+}
+
+impl Plant {
+    /// True when the plant's joints can stick: the exact law with a
+    /// breakaway torque at a joint (the stick–slip automaton runs it).
+    pub fn sticks(&self) -> bool {
+        self.friction.law == FrictionLaw::Exact
+            && self.friction.joints.iter().any(|j| j.can_stick())
+    }
 }
 
 /// One run, sample by sample.
@@ -181,6 +224,126 @@ pub struct Trace {
     pub mode: Vec<&'static str>,
     /// Total mechanical energy, J.
     pub energy: Vec<f64>,
+    /// Per sample, each joint's stick–slip mode (stuck, slipping forward or
+    /// backward) as decided at the sample instant for the torque applied
+    /// from then on (at the last sample: the mode in force at the end).
+    /// Empty unless the plant sticks ([`Plant::sticks`]).
+    pub joint_mode: Vec<Mode>,
+    /// Every switch of a joint's mode, in time order (those at a sample or
+    /// a delayed command's instant included, where the torque jumps). Empty
+    /// unless the plant sticks.
+    pub switches: Vec<Switch>,
+}
+
+impl Trace {
+    /// The number of mode switches of the shoulder and of the elbow.
+    pub fn switch_counts(&self) -> [usize; 2] {
+        let mut n = [0; 2];
+        for s in &self.switches {
+            n[s.joint.index()] += 1;
+        }
+        n
+    }
+}
+
+/// The stick–slip plant: the automaton, its state and mode.
+struct HybridPlant {
+    model: HybridPendulum,
+    x: State,
+    /// The mode in force (`None` before the first sample).
+    mode: Option<Mode>,
+    opts: dpend_hybrid::Options,
+}
+
+impl HybridPlant {
+    /// The piece's torque from `t0`: `to + noise`, reached from
+    /// `from + noise` with decay rate `lag` (0: at once).
+    fn set_input(
+        &mut self,
+        t0: f64,
+        from: [f64; 2],
+        to: [f64; 2],
+        lag: f64,
+        noise: [f64; 2],
+    ) -> Result<(), ControlError> {
+        let input = if lag == 0.0 {
+            JointInput::constant([to[0] + noise[0], to[1] + noise[1]])
+        } else {
+            JointInput {
+                t0,
+                base: [to[0] + noise[0], to[1] + noise[1]],
+                step: [from[0] - to[0], from[1] - to[1]],
+                rate: lag,
+            }
+        };
+        self.model.set_input(input).map_err(|e| ControlError::Invalid {
+            field: "torque",
+            value: format!("{input:?}"),
+            allowed: e.to_string(),
+        })
+    }
+
+    /// Decide the modes at `t` under the current input; a change from the
+    /// mode in force is recorded as switches at `t`.
+    fn decide_at(&mut self, t: f64, switches: &mut Vec<Switch>) -> Mode {
+        let m = decide(&self.model, t, &self.x, [None, None]);
+        if let Some(old) = self.mode {
+            for j in 0..2 {
+                if m[j] != old[j] {
+                    switches.push(Switch {
+                        t,
+                        joint: HybridPendulum::joint(j),
+                        from: old[j],
+                        to: m[j],
+                    });
+                }
+            }
+        }
+        self.mode = Some(m);
+        m
+    }
+
+    /// Integrate from `t0` to `t1` under the current input.
+    fn advance(
+        &mut self,
+        t0: f64,
+        t1: f64,
+        switches: &mut Vec<Switch>,
+    ) -> Result<(), ControlError> {
+        self.decide_at(t0, switches);
+        let mut opts = self.opts;
+        opts.max_switches = MAX_SWITCHES.saturating_sub(switches.len()) as u64;
+        let rep = dpend_hybrid::run(&self.model, t0, self.x, t1, &Output::End, &opts, |r| {
+            if let Record::Switch(s) = r {
+                switches.push(*s);
+            }
+            ControlFlow::Continue(())
+        })
+        .map_err(|e| match e {
+            HybridError::TooManySwitches { t, .. } => ControlError::Invalid {
+                field: "switches",
+                value: format!("more than {MAX_SWITCHES}"),
+                allowed: format!(
+                    "a run records at most {MAX_SWITCHES} stick-slip switches (its trace is held \
+                     in memory); stopped at t = {t} s: shorten the run"
+                ),
+            },
+            e => ControlError::Plant(e),
+        })?;
+        if switches.len() > MAX_SWITCHES {
+            return Err(ControlError::Invalid {
+                field: "switches",
+                value: format!("more than {MAX_SWITCHES}"),
+                allowed: format!(
+                    "a run records at most {MAX_SWITCHES} stick-slip switches (its trace is held \
+                     in memory); stopped at t = {t1} s: shorten the run"
+                ),
+            });
+        }
+        self.x = rep.x;
+        self.mode = Some(rep.mode);
+        Ok(())
+    }
 }
 
 /// The plant's generalised forces over one segment: lagged torque and
@@ -272,8 +435,9 @@ pub(crate) fn rk4<S: System<4>>(s: &S, t: f64, y: [f64; 4], h: f64) -> [f64; 4] 
 /// Run `controller` on `plant` from the joint state `x0`.
 ///
 /// # Errors
-/// [`ControlError::Invalid`] for bad options, a non-finite start, the exact
-/// stick–slip law, or a state that blows up (naming the time).
+/// [`ControlError::Invalid`] for bad options, a non-finite start, a state
+/// that blows up (naming the time) or more than [`MAX_SWITCHES`] switches;
+/// [`ControlError::Plant`] when the stick–slip plant's integration fails.
 pub fn simulate(
     plant: &Plant,
     controller: &mut dyn Controller,
@@ -281,21 +445,6 @@ pub fn simulate(
     opts: &LoopOptions,
 ) -> Result<Trace, ControlError> {
     opts.check()?;
-    if plant.friction.law == FrictionLaw::Exact
-        && plant
-            .friction
-            .joints
-            .iter()
-            .any(|j| j.kinetic() > 0.0 || j.breakaway() > 0.0)
-    {
-        return Err(ControlError::Invalid {
-            field: "friction",
-            value: "exact stick-slip".into(),
-            allowed: "the closed loop takes viscous friction and the smooth Coulomb laws \
-                      (tanh or atan); give a smooth width or the atan law"
-                .into(),
-        });
-    }
     for (i, v) in x0.iter().enumerate() {
         if !v.is_finite() {
             return Err(ControlError::Invalid {
@@ -308,6 +457,27 @@ pub fn simulate(
     controller.reset();
     let p = plant.pendulum;
     let mut y = canonical(&p, &x0);
+    let mut hybrid = if plant.sticks() {
+        let model = HybridPendulum::new(&p, plant.friction, Drives::default()).map_err(|e| {
+            ControlError::Invalid {
+                field: "friction",
+                value: format!("{:?}", plant.friction),
+                allowed: e.to_string(),
+            }
+        })?;
+        Some(HybridPlant {
+            x: HybridPendulum::state([x0[0], x0[0] + x0[1]], [x0[2], x0[2] + x0[3]]),
+            model,
+            mode: None,
+            opts: dpend_hybrid::Options {
+                rtol: opts.tolerance,
+                atol: opts.tolerance,
+                ..dpend_hybrid::Options::default()
+            },
+        })
+    } else {
+        None
+    };
     let period = 1.0 / opts.rate;
     let n = (opts.t_end * opts.rate).floor() as usize;
     let mut rng = ChaCha8Rng::seed_from_u64(opts.seed);
@@ -330,7 +500,11 @@ pub fn simulate(
     let mut trace = Trace::default();
     for k in 0..=n {
         let t = k as f64 * period;
-        let x = joint_state(&p, &y);
+        let x = match &hybrid {
+            // (φ1, φ2, v1, v2) are the joint coordinates themselves.
+            Some(h) => [h.x[0], h.x[1], h.x[2], h.x[3]],
+            None => joint_state(&p, &y),
+        };
         if x.iter().any(|v| !v.is_finite()) {
             return Err(ControlError::Invalid {
                 field: "state",
@@ -366,7 +540,20 @@ pub fn simulate(
         trace.commanded.push(cmd);
         trace.applied.push([applied[0] + tn[0], applied[1] + tn[1]]);
         trace.mode.push(controller.mode());
-        trace.energy.push(p.energy(&y).total);
+        match &mut hybrid {
+            Some(h) => {
+                trace.energy.push(h.model.mechanical_energy(&h.x));
+                let m = match h.mode {
+                    Some(m) if k == n => m,
+                    _ => {
+                        h.set_input(t, applied, target, lag, tn)?;
+                        h.decide_at(t, &mut trace.switches)
+                    }
+                };
+                trace.joint_mode.push(m);
+            }
+            None => trace.energy.push(p.energy(&y).total),
+        }
         if k == n {
             break;
         }
@@ -379,18 +566,23 @@ pub fn simulate(
                 _ => (t_next, None),
             };
             if t1 > t0 {
-                let f = Forces {
-                    t0,
-                    from: applied,
-                    to: target,
-                    rate: lag,
-                    noise: tn,
-                    friction: plant.friction,
-                };
-                let sys = p.with_forces(f);
-                let h = (t1 - t0) / opts.substeps as f64;
-                for s in 0..opts.substeps {
-                    y = rk4(&sys, t0 + s as f64 * h, y, h);
+                if let Some(hp) = &mut hybrid {
+                    hp.set_input(t0, applied, target, lag, tn)?;
+                    hp.advance(t0, t1, &mut trace.switches)?;
+                } else {
+                    let f = Forces {
+                        t0,
+                        from: applied,
+                        to: target,
+                        rate: lag,
+                        noise: tn,
+                        friction: plant.friction,
+                    };
+                    let sys = p.with_forces(f);
+                    let h = (t1 - t0) / opts.substeps as f64;
+                    for s in 0..opts.substeps {
+                        y = rk4(&sys, t0 + s as f64 * h, y, h);
+                    }
                 }
                 if lag > 0.0 {
                     let e = (-(t1 - t0) * lag).exp();

@@ -25,7 +25,7 @@ pub mod riccati;
 pub mod roa;
 pub mod robustness;
 
-pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace};
+pub use closed_loop::{simulate, LoopOptions, Noise, Plant, Trace, MAX_SWITCHES};
 pub use controller::{
     Controller, LqrController, Pd, SwingUp, SwingUpGains, TorqueTable, Underactuated,
 };

@@ -35,6 +35,10 @@ pub enum ControlError {
     /// The Riccati equation has no stabilising solution or bad weights.
     #[error(transparent)]
     Riccati(#[from] RiccatiError),
+    /// The exact stick–slip plant's integration failed (a run-time error,
+    /// not a bad parameter).
+    #[error("the stick-slip plant: {0}")]
+    Plant(#[from] dpend_hybrid::HybridError),
 }
 
 /// Where to regulate.

@@ -86,6 +86,6 @@ pub mod presets;
 pub mod run;
 pub mod sensors;
 
-pub use model::{Eval, HybridPendulum, JointMode, Mode, State, STATE_LEN};
+pub use model::{Eval, HybridPendulum, JointInput, JointMode, Mode, State, STATE_LEN};
 pub use run::{decide, run, solve, HybridError, Method, Options, Record, Report, Sample, Switch};
 pub use sensors::{JointTorques, Ledger, Sensors};

@@ -55,6 +55,60 @@ impl JointMode {
 /// The modes of the shoulder and the elbow.
 pub type Mode = [JointMode; 2];
 
+/// An external joint torque in closed form, added to the drives' torques:
+/// `τ_j(t) = base_j + step_j · e^{−rate (t − t0)}` (N m; `rate` in 1/s).
+///
+/// With `rate = 0` or `step = 0` it is the constant `base` (`+ step`); with
+/// `rate = 1/T` it is the exact solution of a first-order torque response
+/// `T τ̇ = base − τ` from `τ(t0) = base + step`, which is how a sampled
+/// controller's zero-order-hold command reaches the joints through a motor
+/// with time constant `T` (`dpend-control`'s closed loop sets one per hold
+/// segment). It is smooth in time, so no segment needs to end inside it;
+/// its curvature `|step| rate² e^{−rate (t − t0)}` (at most `|step| rate²`
+/// for `t >= t0`) enters the bound that the search for a breakaway between
+/// step ends uses. It is not clipped by the drives' torque limits (the
+/// closed loop clips its commands itself).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct JointInput {
+    /// Start of the exponential, s.
+    pub t0: f64,
+    /// The torque it tends to, N m (shoulder, elbow).
+    pub base: [f64; 2],
+    /// Its excess over `base` at `t0`, N m.
+    pub step: [f64; 2],
+    /// Decay rate, 1/s (>= 0; 0 for a constant torque `base + step`).
+    pub rate: f64,
+}
+
+impl JointInput {
+    /// A constant torque.
+    pub fn constant(torque: [f64; 2]) -> Self {
+        Self {
+            base: torque,
+            ..Self::default()
+        }
+    }
+
+    /// The torque at `t`, N m.
+    #[inline]
+    pub fn torque(&self, t: f64) -> [f64; 2] {
+        if self.rate == 0.0 {
+            return [self.base[0] + self.step[0], self.base[1] + self.step[1]];
+        }
+        let e = (-(t - self.t0) * self.rate).exp();
+        [
+            self.base[0] + self.step[0] * e,
+            self.base[1] + self.step[1] * e,
+        ]
+    }
+
+    /// A bound on `|τ̈_j|` for `t >= t0`, N m/s².
+    fn curvature_bound(&self) -> [f64; 2] {
+        let r2 = self.rate * self.rate;
+        [self.step[0].abs() * r2, self.step[1].abs() * r2]
+    }
+}
+
 /// Everything the equations give at one instant in one mode.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Eval {
@@ -110,6 +164,7 @@ pub struct HybridPendulum {
     g: f64,
     friction: Friction,
     drives: Drives,
+    input: JointInput,
 }
 
 impl HybridPendulum {
@@ -138,7 +193,49 @@ impl HybridPendulum {
             g: p.g(),
             friction,
             drives,
+            input: JointInput::default(),
         })
+    }
+
+    /// The external joint torque added to the drives' (none by default).
+    pub fn input(&self) -> &JointInput {
+        &self.input
+    }
+
+    /// Set the external joint torque added to the drives' torques (see
+    /// [`JointInput`]); it counts as drive torque in [`Eval::drive`], the
+    /// drives' power and the ledger's work.
+    ///
+    /// # Errors
+    /// [`DriveError::InvalidParameter`] naming `input.t0`, `input.base`,
+    /// `input.step` or `input.rate` for a non-finite value (or a negative
+    /// rate); the model is left unchanged.
+    pub fn set_input(&mut self, input: JointInput) -> Result<(), DriveError> {
+        let bad = |field: &'static str, value: f64, allowed: &'static str| {
+            Err(DriveError::InvalidParameter {
+                field,
+                value,
+                allowed,
+            })
+        };
+        if !input.t0.is_finite() {
+            return bad("input.t0", input.t0, "must be finite");
+        }
+        for (field, v) in [
+            ("input.base", input.base[0]),
+            ("input.base", input.base[1]),
+            ("input.step", input.step[0]),
+            ("input.step", input.step[1]),
+        ] {
+            if !v.is_finite() {
+                return bad(field, v, "must be finite (N m)");
+            }
+        }
+        if !(input.rate.is_finite() && input.rate >= 0.0) {
+            return bad("input.rate", input.rate, "must be a finite number >= 0 (1/s)");
+        }
+        self.input = input;
+        Ok(())
     }
 
     /// The pendulum (without forces).
@@ -247,6 +344,8 @@ impl HybridPendulum {
         let ([a11, a12, a22], [f1, f2], qp) = self.parts(t, x);
         let v = [x[2], x[3]];
         let drive = self.drives.torques(t);
+        let extra = self.input.torque(t);
+        let drive = [drive[0] + extra[0], drive[1] + extra[1]];
         let mut friction = [0.0; 2];
         for j in 0..2 {
             if !mode[j].is_stuck() {
@@ -370,9 +469,10 @@ impl HybridPendulum {
             | TorqueDrive::Table(_) => 0.0,
         };
         let (s1, s2) = (self.s1.abs(), self.s2.abs());
+        let input = self.input.curvature_bound();
         Some([
-            torque(&self.drives.torque[0]) + snap * (s1 + s2),
-            torque(&self.drives.torque[1]) + snap * s2,
+            torque(&self.drives.torque[0]) + input[0] + snap * (s1 + s2),
+            torque(&self.drives.torque[1]) + input[1] + snap * s2,
         ])
     }
 
