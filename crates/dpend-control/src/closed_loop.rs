@@ -36,11 +36,11 @@ use dpend_analysis::linearize::Input;
 use dpend_hybrid::{decide, HybridError, HybridPendulum, JointInput, Mode, Record, State, Switch};
 use dpend_models::{Drives, Friction, FrictionLaw, GeneralizedForces, Pendulum};
 use dpend_ode::Output;
-use std::ops::ControlFlow;
 use dpend_ode::System;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
+use std::ops::ControlFlow;
 
 /// The most samples one run may have (its [`Trace`] is held in memory).
 pub const MAX_SAMPLES: usize = 2_000_000;
@@ -276,11 +276,13 @@ impl HybridPlant {
                 rate: lag,
             }
         };
-        self.model.set_input(input).map_err(|e| ControlError::Invalid {
-            field: "torque",
-            value: format!("{input:?}"),
-            allowed: e.to_string(),
-        })
+        self.model
+            .set_input(input)
+            .map_err(|e| ControlError::Invalid {
+                field: "torque",
+                value: format!("{input:?}"),
+                allowed: e.to_string(),
+            })
     }
 
     /// Decide the modes at `t` under the current input; a change from the

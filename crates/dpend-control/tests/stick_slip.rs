@@ -7,8 +7,8 @@
 
 use dpend_analysis::linearize::{Input, UP_UP};
 use dpend_control::{
-    design, operating_point, simulate, Controller, ControlError, LoopOptions, LqrController,
-    Noise, Pd, Plant, Target, Trace,
+    design, operating_point, simulate, ControlError, Controller, LoopOptions, LqrController, Noise,
+    Pd, Plant, Target, Trace,
 };
 use dpend_hybrid::{solve, HybridPendulum, JointMode};
 use dpend_models::{Drives, Friction, Joint, JointFriction, Pendulum, RigParams, TorqueDrive};
@@ -82,7 +82,10 @@ fn a_joint_held_beyond_any_load_stays_locked_to_the_bit() {
     }
     assert_eq!(tr.switch_counts()[0], 0);
     // The elbow does move (the shoulder's torque saturates, the elbow's PD pulls).
-    eprintln!("q2 range {q2_range:?}, elbow switches {}", tr.switch_counts()[1]);
+    eprintln!(
+        "q2 range {q2_range:?}, elbow switches {}",
+        tr.switch_counts()[1]
+    );
     assert!(q2_range.1 - q2_range.0 > 0.3, "{q2_range:?}");
     assert!(tr.applied.iter().any(|a| a[0].abs() > 5.5));
 }
@@ -163,7 +166,10 @@ fn an_open_loop_torque_through_the_loop_is_the_open_loop_hybrid_run() {
     assert_eq!(tr.joint_mode[0], [JointMode::Stick; 2]);
     let first = tr.switches[0];
     assert_eq!(first.joint, Joint::Shoulder);
-    assert_eq!((first.from, first.to), (JointMode::Stick, JointMode::SlipPositive));
+    assert_eq!(
+        (first.from, first.to),
+        (JointMode::Stick, JointMode::SlipPositive)
+    );
     assert_eq!(first.t, 0.5 + delay);
 }
 
@@ -217,9 +223,12 @@ fn platform() -> Pendulum {
     RigParams::platform().pendulum().unwrap()
 }
 
-fn lqr_run(ts: f64, noise: Noise, seed: u64) -> (Trace, DMatrix<f64>) {
+/// The LQR of Q = diag(`w`), R = I, about up-up at 500 Hz, on the platform
+/// with stiction `ts` (kinetic 0.75 `ts`) at both joints, for 5 s from 0.1
+/// rad off upright at rest.
+fn lqr_run(w: [f64; 4], ts: f64, noise: Noise, seed: u64) -> (Trace, DMatrix<f64>) {
     let p = platform();
-    let q = DMatrix::from_diagonal(&dvector![10.0, 10.0, 1.0, 1.0]);
+    let q = DMatrix::from_diagonal(&dvector![w[0], w[1], w[2], w[3]]);
     let lqr = design(
         &p,
         Target::Equilibrium(UP_UP),
@@ -252,20 +261,33 @@ fn lqr_run(ts: f64, noise: Noise, seed: u64) -> (Trace, DMatrix<f64>) {
     (simulate(&plant, &mut c, x0, &opts).unwrap(), k)
 }
 
+const OVERDAMPED: [f64; 4] = [10.0, 10.0, 1.0, 1.0];
+const UNDERDAMPED: [f64; 4] = [100.0, 100.0, 0.1, 0.1];
+
 /// LQR at up-up, both joints actuated, stiction τs at both: caught, and at
-/// rest with both joints locked at an offset inside the deadband — the
-/// torque the controller applies there differs from the torque that holds
-/// that configuration (the static balance of the model) by no more than τs.
+/// rest at an offset inside the deadband, where the torque the controller
+/// applies differs from the torque that holds that configuration (the
+/// model's static balance, `operating_point`) by the friction: within ±τs
+/// for a locked joint, exactly the kinetic torque for one that creeps.
+/// The well-damped design (Q = diag(10, 10, 1, 1)) brings both joints to
+/// rest only asymptotically, creeping on their kinetic friction (no
+/// velocity crosses zero); the lightly damped one (diag(100, 100, 0.1,
+/// 0.1)) overshoots, and both joints lock within a second.
 #[test]
 fn lqr_with_stiction_is_caught_and_ends_inside_the_deadband() {
     let p = platform();
-    let (free, _) = lqr_run(0.0, Noise::default(), 0);
-    let e_free = {
-        let x = free.x.last().unwrap();
-        (x[0] - std::f64::consts::PI).abs().max(x[1].abs())
-    };
-    for ts in [0.05, 0.2] {
-        let (tr, k) = lqr_run(ts, Noise::default(), 0);
+    for (w, ts, locks) in [
+        (OVERDAMPED, 0.05, false),
+        (OVERDAMPED, 0.2, false),
+        (UNDERDAMPED, 0.05, true),
+        (UNDERDAMPED, 0.2, true),
+    ] {
+        let (free, _) = lqr_run(w, 0.0, Noise::default(), 0);
+        let e_free = {
+            let x = free.x.last().unwrap();
+            (x[0] - std::f64::consts::PI).abs().max(x[1].abs())
+        };
+        let (tr, k) = lqr_run(w, ts, Noise::default(), 0);
         let x = *tr.x.last().unwrap();
         let e = [x[0] - std::f64::consts::PI, x[1]];
         let n = tr.switch_counts();
@@ -300,7 +322,7 @@ fn lqr_with_stiction_is_caught_and_ends_inside_the_deadband() {
         let f_lin = s * Vector2::new(e[0], e[1]);
         let bound = s.try_inverse().unwrap().abs() * Vector2::new(ts, ts);
         eprintln!(
-            "τs = {ts}: offset ({:.3e}, {:.3e}) rad (deadband ±({:.3e}, {:.3e})), stiction torque \
+            "Q {w:?}, τs = {ts}: offset ({:.3e}, {:.3e}) rad (deadband ±({:.3e}, {:.3e})), stiction torque \
              ({:.4}, {:.4}) N m (linear {:.4}, {:.4}), locked from {locked:.3} s, switches {n:?}; \
              without stiction {e_free:.1e}",
             e[0], e[1], bound[0], bound[1], f[0], f[1], f_lin[0], f_lin[1]
@@ -310,6 +332,13 @@ fn lqr_with_stiction_is_caught_and_ends_inside_the_deadband() {
         // rest only asymptotically), inside the deadband.
         assert!(x[2].abs().max(x[3].abs()) < 1e-6, "{x:?}");
         let last = tr.joint_mode.last().unwrap();
+        if locks {
+            assert_eq!(last, &[JointMode::Stick; 2]);
+            assert_eq!(x[2..], [0.0, 0.0][..]);
+            assert!(locked < 1.0, "{locked}");
+        } else {
+            assert_eq!(n, [0, 0]);
+        }
         for j in 0..2 {
             assert!(e[j].abs() <= bound[j] * (1.0 + 1e-9), "{e:?} {bound:?}");
             assert!((f[j] - f_lin[j]).abs() < 1e-3 * ts, "{f:?} {f_lin:?}");
@@ -335,10 +364,10 @@ fn seeded_stick_slip_runs_are_bit_identical() {
         velocity: 0.02,
         torque: 0.05,
     };
-    let (a, _) = lqr_run(0.1, noise, 11);
-    let (b, _) = lqr_run(0.1, noise, 11);
+    let (a, _) = lqr_run(OVERDAMPED, 0.1, noise, 11);
+    let (b, _) = lqr_run(OVERDAMPED, 0.1, noise, 11);
     assert_eq!(a, b);
-    let (c, _) = lqr_run(0.1, noise, 12);
+    let (c, _) = lqr_run(OVERDAMPED, 0.1, noise, 12);
     assert_ne!(a.x, c.x);
     eprintln!("noisy run: switches {:?}", a.switch_counts());
     assert!(a.switches.len() > 2);
@@ -352,7 +381,13 @@ fn bad_stick_slip_settings_are_named() {
         friction: Friction::exact(jf(0.0, 1.0, 1.5), JointFriction::NONE),
     };
     let mut c = Steps(vec![]);
-    for (tol, ok) in [(0.0, false), (-1e-8, false), (f64::NAN, false), (0.1, false), (1e-8, true)] {
+    for (tol, ok) in [
+        (0.0, false),
+        (-1e-8, false),
+        (f64::NAN, false),
+        (0.1, false),
+        (1e-8, true),
+    ] {
         let opts = LoopOptions {
             t_end: 0.1,
             tolerance: tol,
@@ -374,7 +409,12 @@ fn bad_stick_slip_settings_are_named() {
     let e = JointFriction::for_joint(Some(Joint::Elbow), 0.0, 1.0, 0.5).unwrap_err();
     assert!(e.to_string().contains("elbow.breakaway"), "{e}");
     // A non-finite start.
-    let e = simulate(&plant, &mut c, [f64::NAN, 0.0, 0.0, 0.0], &LoopOptions::default())
-        .unwrap_err();
+    let e = simulate(
+        &plant,
+        &mut c,
+        [f64::NAN, 0.0, 0.0, 0.0],
+        &LoopOptions::default(),
+    )
+    .unwrap_err();
     assert!(e.to_string().contains("q1"), "{e}");
 }

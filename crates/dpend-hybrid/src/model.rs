@@ -232,7 +232,11 @@ impl HybridPendulum {
             }
         }
         if !(input.rate.is_finite() && input.rate >= 0.0) {
-            return bad("input.rate", input.rate, "must be a finite number >= 0 (1/s)");
+            return bad(
+                "input.rate",
+                input.rate,
+                "must be a finite number >= 0 (1/s)",
+            );
         }
         self.input = input;
         Ok(())
