@@ -3,8 +3,9 @@
 //!
 //! The model comes from the usual layers (preset, scenario file, model
 //! flags); the plant's joint friction from the friction flags or the
-//! scenario's `[friction]` (smooth laws only: the controller drives the
-//! joints, so drives are refused). Every controller works in joint
+//! scenario's `[friction]` (viscous, the smooth laws, or the exact
+//! stick–slip law, whose automaton then integrates the plant; the
+//! controller drives the joints, so drives are refused). Every controller works in joint
 //! coordinates `(q1, q2, q̇1, q̇2)`, `q2` relative to link 1.
 
 use crate::args::{FrictionArgs, ModelArgs, SolverArgs, StateArgs};
@@ -170,8 +171,13 @@ fn bad<T>(msg: impl Into<String>) -> anyhow::Result<T> {
     Err(UsageError(msg.into()).into())
 }
 
+/// A bad option is a usage error (exit 2); the stick-slip plant's
+/// integration failing is a runtime error (exit 1).
 fn control_error(e: ControlError) -> anyhow::Error {
-    UsageError(e.to_string()).into()
+    match e {
+        ControlError::Plant(_) => anyhow::anyhow!("{e}"),
+        e => UsageError(e.to_string()).into(),
+    }
 }
 
 /// Radians per unit of an angle given in degrees (`--degrees`) or radians.
@@ -406,9 +412,12 @@ pub struct LoopArgs {
     /// Controller rate, Hz, > 0.
     #[arg(long, default_value_t = 500.0)]
     pub rate: f64,
-    /// RK4 steps of the plant per controller sample, >= 1.
+    /// RK4 steps of the plant per controller sample, >= 1 (smooth friction; the stick-slip plant is adaptive, --tolerance).
     #[arg(long, default_value_t = 2)]
     pub substeps: usize,
+    /// Tolerance (rtol = atol) of the stick-slip plant's Dopri5, in [1e-14, 1e-2] (with stiction: the exact friction law and a breakaway torque).
+    #[arg(long, default_value_t = 1e-10)]
+    pub tolerance: f64,
     /// Measurement and torque noise: ANGLE,VELOCITY[,TORQUE] standard deviations (rad, rad/s, N m).
     #[arg(long, value_name = "SA,SV[,ST]", allow_hyphen_values = true)]
     pub noise: Option<String>,
@@ -550,6 +559,7 @@ impl Setup {
             noise,
             seed: args.seed,
             substeps: args.substeps,
+            tolerance: args.tolerance,
         };
         opts.check().map_err(control_error)?;
         let scale = angle_scale(args.degrees);
@@ -717,9 +727,26 @@ pub const COLUMNS: [&str; 16] = [
     "tip_height",
 ];
 
+/// The columns a stick-slip plant adds: each joint's mode per sample.
+pub const MODE_COLUMNS: [&str; 2] = ["shoulder_mode", "elbow_mode"];
+
+/// `1` slipping forward, `-1` backward, `0` stuck (as `dpend simulate`).
+fn mode_number(m: dpend::hybrid::JointMode) -> i8 {
+    match m {
+        dpend::hybrid::JointMode::SlipPositive => 1,
+        dpend::hybrid::JointMode::SlipNegative => -1,
+        dpend::hybrid::JointMode::Stick => 0,
+    }
+}
+
 fn csv(tr: &Trace, p: &Pendulum) -> String {
     let mut s = String::with_capacity(tr.t.len() * 200);
-    let _ = writeln!(s, "{}", COLUMNS.join(","));
+    let modes = !tr.joint_mode.is_empty();
+    let _ = write!(s, "{}", COLUMNS.join(","));
+    if modes {
+        let _ = write!(s, ",{}", MODE_COLUMNS.join(","));
+    }
+    let _ = writeln!(s);
     for k in 0..tr.t.len() {
         let (x, m, c, a) = (tr.x[k], tr.measured[k], tr.commanded[k], tr.applied[k]);
         let vals = [
@@ -739,20 +766,24 @@ fn csv(tr: &Trace, p: &Pendulum) -> String {
             tr.energy[k],
         ];
         let line: Vec<String> = vals.iter().map(|v| format!("{v}")).collect();
-        let _ = writeln!(
+        let _ = write!(
             s,
             "{},{},{}",
             line.join(","),
             u8::from(tr.mode[k] == "lqr"),
             dpend_control::metrics::tip_height(p, &x)
         );
+        if let Some(m) = tr.joint_mode.get(k) {
+            let _ = write!(s, ",{},{}", mode_number(m[0]), mode_number(m[1]));
+        }
+        let _ = writeln!(s);
     }
     s
 }
 
 fn json_doc(tr: &Trace, p: &Pendulum, m: &dpend_control::Metrics, setup: &Setup) -> String {
     let col = |f: &dyn Fn(usize) -> f64| (0..tr.t.len()).map(f).collect::<Vec<f64>>();
-    json!({
+    let mut doc = json!({
         "dpend": env!("CARGO_PKG_VERSION"),
         "controller": format!("{:?}", setup.args.controller).to_lowercase(),
         "input": setup.opts.input.names(),
@@ -770,8 +801,22 @@ fn json_doc(tr: &Trace, p: &Pendulum, m: &dpend_control::Metrics, setup: &Setup)
         "energy": tr.energy,
         "mode": tr.mode,
         "tip_height": col(&|k| dpend_control::metrics::tip_height(p, &tr.x[k])),
-    })
-    .to_string()
+    });
+    if setup.plant.sticks() {
+        let n = tr.switch_counts();
+        let mode = |j: usize| {
+            tr.joint_mode
+                .iter()
+                .map(|m| mode_number(m[j]))
+                .collect::<Vec<_>>()
+        };
+        doc["plant"] = json!({"friction": "exact stick-slip", "tolerance": setup.opts.tolerance});
+        doc["modes"] = json!("1 slipping forward, -1 slipping backward, 0 stuck");
+        doc["shoulder_mode"] = json!(mode(0));
+        doc["elbow_mode"] = json!(mode(1));
+        doc["switches"] = json!({"shoulder": n[0], "elbow": n[1]});
+    }
+    doc.to_string()
 }
 
 fn metrics_json(m: &dpend_control::Metrics) -> serde_json::Value {
@@ -887,7 +932,21 @@ pub fn simulate_cmd(args: &SimulateArgs) -> anyhow::Result<()> {
             .and_then(|k| tr.t.get(k + 1))
             .map(|t| format!("; LQR from {t:.3} s to the end"))
             .unwrap_or_default();
-        note!("{}{handover}", metrics_text(&m));
+        let stick = if setup.plant.sticks() {
+            let n = tr.switch_counts();
+            let last = tr.joint_mode.last().map_or("-/-".to_string(), |m| {
+                format!("{}/{}", m[0].name(), m[1].name())
+            });
+            format!(
+                "; {} stick-slip switches (shoulder {}, elbow {}), final modes {last}",
+                n[0] + n[1],
+                n[0],
+                n[1]
+            )
+        } else {
+            String::new()
+        };
+        note!("{}{handover}{stick}", metrics_text(&m));
     }
     Ok(())
 }

@@ -172,6 +172,89 @@ fn a_closed_loop_run_catches_the_pendulum_within_its_torque_limit() {
     assert!(doc["metrics"]["max_torque"].as_f64().expect("max") > 0.0);
 }
 
+/// Stiction in the plant (the friction flags of `dpend simulate`, exact
+/// law): the CSV gains each joint's mode, the JSON the switch counts; a
+/// joint held beyond its load does not move; a seeded noisy run repeats
+/// byte for byte.
+#[test]
+fn a_stick_slip_plant_in_the_loop() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let csv = dir.path().join("run.csv");
+    // The platform with 0.15 / 0.2 N m stiction in both joints.
+    let config = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/acrobot-stiction.toml"
+    );
+    let base = [
+        "control",
+        "simulate",
+        "--config",
+        config,
+        "--controller",
+        "lqr",
+        "--input",
+        "both",
+        "--q",
+        "100,100,0.1,0.1",
+        "--start",
+        "3.2,-0.1,0,0",
+        "--t-end",
+        "3",
+    ];
+    dpend()
+        .args(base)
+        .arg("-o")
+        .arg(&csv)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("stick-slip switches"))
+        .stderr(predicate::str::contains("final modes stick/stick"));
+    let text = std::fs::read_to_string(&csv).expect("csv");
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    assert_eq!(header[header.len() - 2..], ["shoulder_mode", "elbow_mode"]);
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().expect("number")).collect())
+        .collect();
+    assert_eq!(rows.len(), 1501);
+    let last = rows.last().expect("rows");
+    let n = header.len();
+    assert_eq!((last[n - 2], last[n - 1]), (0.0, 0.0));
+    assert_eq!((last[3], last[4]), (0.0, 0.0)); // locked: velocities exactly 0
+                                                // Caught near upright, with an offset (the stiction's deadband).
+    let e = (last[1] - std::f64::consts::PI).abs().max(last[2].abs());
+    assert!(e < 0.05 && e > 1e-4, "{e}");
+    // A shoulder that cannot break away: its angle stays put to the bit.
+    let json = dir.path().join("run.json");
+    dpend()
+        .args(base)
+        .args(["--shoulder-friction", "0,100,100", "-q"])
+        .arg("-o")
+        .arg(&json)
+        .assert()
+        .success();
+    let doc: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).expect("json")).expect("parse");
+    assert_eq!(doc["switches"]["shoulder"], 0);
+    let q1: Vec<f64> = serde_json::from_value(doc["q1"].clone()).expect("q1");
+    assert!(q1.iter().all(|&q| q == 3.2));
+    let modes: Vec<i64> = serde_json::from_value(doc["shoulder_mode"].clone()).expect("modes");
+    assert!(modes.iter().all(|&m| m == 0));
+    // Reproducible: the same seed, the same bytes.
+    let run = |seed: &str| {
+        dpend()
+            .args(base)
+            .args(["--noise", "0.001,0.01,0.05", "--delay", "0.003"])
+            .args(["--time-constant", "0.005", "--seed", seed, "-q"])
+            .output()
+            .expect("run")
+    };
+    let (a, b, c) = (run("4"), run("4"), run("5"));
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    assert_eq!(a.stdout, b.stdout);
+    assert_ne!(a.stdout, c.stdout);
+}
+
 #[test]
 fn robustness_table_rows() {
     let out = dpend()
@@ -233,6 +316,17 @@ fn bad_input_exits_2_and_writes_nothing() {
         (&["--elbow-torque", "constant:1"], "drives the joints"),
         (&["--substeps", "0"], "substeps"),
         (&["--t-end", "5000"], "2·10⁶ samples"),
+        (&["--shoulder-friction", "0,-1,2"], "shoulder.kinetic"),
+        (&["--elbow-friction", "0,1,0.5"], "elbow.breakaway"),
+        (&["--shoulder-friction", "0,1,-2"], "shoulder.breakaway"),
+        (
+            &["--shoulder-friction", "0,1,2", "--tolerance", "0"],
+            "tolerance",
+        ),
+        (
+            &["--shoulder-friction", "0,1,2", "--tolerance", "nan"],
+            "tolerance",
+        ),
     ];
     for (args, msg) in cases {
         dpend()
