@@ -11,7 +11,10 @@
 //! - [`controller`]: the [`Controller`] trait and its implementations (LQR,
 //!   PD and computed torque, open-loop tables);
 //! - [`closed_loop`]: a sampled controller on the plant through torque
-//!   limits, delay, a first-order torque response and seeded noise;
+//!   limits, delay, a first-order torque response and seeded noise; the
+//!   plant's joint friction smooth (RK4) or the exact stick–slip law
+//!   (`dpend-hybrid`'s automaton, joints locking and unlocking at located
+//!   events);
 //! - [`mod@metrics`]: the public acrobot/pendubot benchmark's metrics of a run;
 //! - [`mod@robustness`]: success rates over ensembles of runs with the plant's
 //!   parameters off, noise or delay;

@@ -9,7 +9,9 @@
 //!   breakaway torques; exact or smooth law) and [`dpend_models::Drives`]
 //!   (joint torques: constant, sine, step, CSV table, each clipped to its
 //!   joint's torque limit, `Drives::limits`; vertical or horizontal pivot
-//!   motion);
+//!   motion), plus an external joint torque in closed form
+//!   ([`JointInput`]: constant or a first-order lag, how a sampled
+//!   controller drives the joints, `dpend-control`'s closed loop);
 //! - [`run()`] / [`solve`]: the automaton, streaming [`Sample`]s and
 //!   [`Switch`]es; [`decide`] picks a mode from the torque balance;
 //! - [`Ledger`]: mechanical energy, energy dissipated (viscous, Coulomb),
