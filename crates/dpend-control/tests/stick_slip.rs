@@ -418,3 +418,51 @@ fn bad_stick_slip_settings_are_named() {
     .unwrap_err();
     assert!(e.to_string().contains("q1"), "{e}");
 }
+
+/// With no static band (breakaway = kinetic) the exact law is the limit of
+/// the smooth `τk tanh(v / w)` law as `w → 0`: the smooth closed loop (RK4,
+/// fine steps) approaches the stick–slip one, the error falling with `w`.
+#[test]
+fn the_smooth_closed_loop_converges_to_the_stick_slip_one_as_its_width_shrinks() {
+    let p = masses();
+    let j = [jf(0.01, 0.5, 0.5), jf(0.01, 0.2, 0.2)];
+    let pd = || Pd {
+        target: [0.4, -0.3, 0.0, 0.0],
+        kp: [30.0, 10.0],
+        kd: [1.0, 0.5],
+        model: None,
+    };
+    let opts = LoopOptions {
+        t_end: 2.0,
+        input: Input::Both,
+        time_constant: 0.01,
+        tolerance: 1e-12,
+        substeps: 40,
+        ..LoopOptions::default()
+    };
+    let x0 = [0.0, 0.3, 0.0, 0.0];
+    let exact = Plant {
+        pendulum: p,
+        friction: Friction::exact(j[0], j[1]),
+    };
+    let reference = simulate(&exact, &mut pd(), x0, &opts).unwrap();
+    eprintln!("stick-slip switches {:?}", reference.switch_counts());
+    assert!(reference.switches.len() >= 4);
+    let mut errs = Vec::new();
+    for w in [1e-1, 1e-2, 1e-3] {
+        let smooth = Plant {
+            pendulum: p,
+            friction: Friction::exact(j[0], j[1]).smooth(w).unwrap(),
+        };
+        let tr = simulate(&smooth, &mut pd(), x0, &opts).unwrap();
+        assert!(tr.joint_mode.is_empty() && tr.switches.is_empty());
+        let mut e = 0.0f64;
+        for (a, b) in tr.x.iter().zip(&reference.x) {
+            e = e.max((a[0] - b[0]).abs().max((a[1] - b[1]).abs()));
+        }
+        eprintln!("width {w}: max angle difference {e:.3e} rad");
+        errs.push(e);
+    }
+    assert!(errs[0] > errs[1] && errs[1] > errs[2], "{errs:?}");
+    assert!(errs[2] < 0.1 * errs[0], "{errs:?}");
+}
