@@ -322,29 +322,27 @@ impl HybridPlant {
             ControlFlow::Continue(())
         })
         .map_err(|e| match e {
-            HybridError::TooManySwitches { t, .. } => ControlError::Invalid {
-                field: "switches",
-                value: format!("more than {MAX_SWITCHES}"),
-                allowed: format!(
-                    "a run records at most {MAX_SWITCHES} stick-slip switches (its trace is held \
-                     in memory); stopped at t = {t} s: shorten the run"
-                ),
-            },
+            HybridError::TooManySwitches { t, .. } => too_many_switches(t),
             e => ControlError::Plant(e),
         })?;
         if switches.len() > MAX_SWITCHES {
-            return Err(ControlError::Invalid {
-                field: "switches",
-                value: format!("more than {MAX_SWITCHES}"),
-                allowed: format!(
-                    "a run records at most {MAX_SWITCHES} stick-slip switches (its trace is held \
-                     in memory); stopped at t = {t1} s: shorten the run"
-                ),
-            });
+            return Err(too_many_switches(t1));
         }
         self.x = rep.x;
         self.mode = Some(rep.mode);
         Ok(())
+    }
+}
+
+/// More than [`MAX_SWITCHES`] switches, stopped at `t`.
+fn too_many_switches(t: f64) -> ControlError {
+    ControlError::Invalid {
+        field: "switches",
+        value: format!("more than {MAX_SWITCHES}"),
+        allowed: format!(
+            "a run records at most {MAX_SWITCHES} stick-slip switches (its trace is held in \
+             memory); stopped at t = {t} s: shorten the run"
+        ),
     }
 }
 
