@@ -97,8 +97,14 @@ fn a_lagged_input_does_work_the_ledger_balances() {
     assert!(sw.len() >= 3);
     assert!(work.abs() > 0.5);
     assert!(drift < 1e-8 * work.abs(), "{drift}");
-    // At rest, the shoulder breaks loose where the lagged torque reaches
-    // 2 N m: t = ln(3) / 20.
+    // Both stuck at rest hanging (no gravity torque), each holding torque
+    // is minus its joint's applied torque: the elbow (0.8 N m against 0.5)
+    // breaks loose first, where 0.8 (1 − e^{−20 t}) = 0.5: t = ln(8/3)/20.
     let first = sw[0];
-    assert!((first.t - 3f64.ln() / 20.0).abs() < 1e-12, "{}", first.t);
+    assert_eq!(first.joint, dpend_models::Joint::Elbow);
+    assert!(
+        (first.t - (8.0f64 / 3.0).ln() / 20.0).abs() < 1e-12,
+        "{}",
+        first.t
+    );
 }
