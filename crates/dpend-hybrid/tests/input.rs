@@ -99,12 +99,13 @@ fn a_lagged_input_does_work_the_ledger_balances() {
     assert!(drift < 1e-8 * work.abs(), "{drift}");
     // Both stuck at rest hanging (no gravity torque), each holding torque
     // is minus its joint's applied torque: the elbow (0.8 N m against 0.5)
-    // breaks loose first, where 0.8 (1 − e^{−20 t}) = 0.5: t = ln(8/3)/20.
-    let first = sw[0];
-    assert_eq!(first.joint, dpend_models::Joint::Elbow);
-    assert!(
-        (first.t - (8.0f64 / 3.0).ln() / 20.0).abs() < 1e-12,
-        "{}",
-        first.t
-    );
+    // reaches its limit first, where 0.8 (1 − e^{−20 t}) = 0.5, t =
+    // ln(8/3)/20, and its slipping takes the shoulder (then 1.875 N m
+    // against 2) loose with it at that instant.
+    let t = (8.0f64 / 3.0).ln() / 20.0;
+    assert_eq!(sw[0].t, sw[1].t);
+    assert!((sw[0].t - t).abs() < 1e-12, "{}", sw[0].t);
+    let mut joints = [sw[0].joint, sw[1].joint].map(|j| j.index());
+    joints.sort_unstable();
+    assert_eq!(joints, [0, 1]);
 }
