@@ -5,8 +5,8 @@
 //! flags); the plant's joint friction from the friction flags or the
 //! scenario's `[friction]` (viscous, the smooth laws, or the exact
 //! stick–slip law, whose automaton then integrates the plant; the
-//! controller drives the joints, so drives are refused). Every controller works in joint
-//! coordinates `(q1, q2, q̇1, q̇2)`, `q2` relative to link 1.
+//! controller drives the joints, so drives are refused). Every controller
+//! works in joint coordinates `(q1, q2, q̇1, q̇2)`, `q2` relative to link 1.
 
 use crate::args::{FrictionArgs, ModelArgs, SolverArgs, StateArgs};
 use crate::error::{note, say, usage, UsageError};
