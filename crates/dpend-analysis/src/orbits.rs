@@ -318,7 +318,23 @@ pub fn find_periodic_orbit(
             residual,
         })
     };
-    let Some(mut shot) = shoot(p, energy, u, opts)? else {
+    // Far from the orbit, Newton's steps need no 1e-12 flow: iterate with
+    // the integrator at 1e-8 (a third of the steps of DOP853 at 1e-12) until
+    // the residual is below 1e-6, then finish with the one asked for. Each
+    // shot waits at most twice the last return time (plus 1 s) for its
+    // returns, so a step towards an orbit that never comes back costs
+    // little.
+    let coarse = Integrator {
+        rtol: opts.integrator.rtol.max(1e-8),
+        atol: opts.integrator.atol.max(1e-8),
+        ..opts.integrator
+    };
+    let mut fine = coarse == opts.integrator;
+    let mut o = OrbitOptions {
+        integrator: if fine { opts.integrator } else { coarse },
+        ..*opts
+    };
+    let Some(mut shot) = shoot(p, energy, u, &o)? else {
         return not_converged(
             0,
             f64::INFINITY,
@@ -327,12 +343,31 @@ pub fn find_periodic_orbit(
     };
     for it in 0..=opts.max_iterations {
         let r = norm(&shot.f);
-        if r < opts.tol {
+        if fine && r < opts.tol {
             return Ok(orbit_of(p, energy, shot, opts.returns, it));
+        }
+        if !fine && r < 1e-6_f64.max(opts.tol) {
+            fine = true;
+            o.integrator = opts.integrator;
+            match shoot(p, energy, u, &o)? {
+                Some(s) => shot = s,
+                None => {
+                    return not_converged(
+                        it,
+                        r,
+                        "the orbit does not return to the section within t_max",
+                    )
+                }
+            }
+            continue;
         }
         if it == opts.max_iterations {
             return not_converged(it, r, "Newton did not converge");
         }
+        if it >= 25 && r > 1e-3 {
+            return not_converged(it, r, "Newton is not converging (the residual stays large)");
+        }
+        o.t_max = opts.t_max.min(2.0 * shot.ret.t + 1.0);
         // (DP − I) Δu = −F.
         let a = [
             [shot.dp[0][0] - 1.0, shot.dp[0][1]],
@@ -350,7 +385,7 @@ pub fn find_periodic_orbit(
         let mut next = None;
         for _ in 0..9 {
             let v = [u[0] + step * du[0], u[1] + step * du[1]];
-            if let Some(s) = shoot(p, energy, v, opts)? {
+            if let Some(s) = shoot(p, energy, v, &o)? {
                 if norm(&s.f) < r || step < 1.0 / 128.0 {
                     next = Some((v, s));
                     break;
@@ -471,4 +506,213 @@ pub fn search_periodic_orbits(
 /// conservative pendulum: two multipliers at 1).
 pub fn monodromy_trace(o: &PeriodicOrbit) -> f64 {
     (0..4).map(|i| o.monodromy[i][i]).sum()
+}
+
+/// Options of [`continue_orbit`]: natural-parameter continuation in the
+/// energy.
+///
+/// *Options* (defaults): `to` (required: the last energy), `step` (0.1: the
+/// first energy step, its sign taken from `to − E0`), `max_step` (1.0),
+/// `min_step` (1e-6: below it the family is given up — a fold in the
+/// energy, where the family turns back, or a loss of convergence),
+/// `max_orbits` (10000).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Continuation {
+    /// The energy to continue to.
+    pub to: f64,
+    /// First step, > 0.
+    pub step: f64,
+    /// Largest step, >= step.
+    pub max_step: f64,
+    /// Smallest step, in (0, step].
+    pub min_step: f64,
+    /// Most orbits in the family, >= 2.
+    pub max_orbits: usize,
+}
+
+impl Continuation {
+    /// Continue to `to` with the default steps.
+    pub fn to(to: f64) -> Self {
+        Self {
+            to,
+            step: 0.1,
+            max_step: 1.0,
+            min_step: 1e-6,
+            max_orbits: 10_000,
+        }
+    }
+}
+
+/// Where a family changes stability: a multiplier crosses +1 (`tr DP = 2`:
+/// a tangent or pitchfork bifurcation, a new family branches off) or −1
+/// (`tr DP = −2`: a period doubling, a period-2k family is born).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Bifurcation {
+    /// The energy, refined by bisection until `|tr DP ∓ 2| < 1e-8` (or the
+    /// energy interval is below 1e-12).
+    pub energy: f64,
+    /// The multiplier that crosses: +1 or −1.
+    pub multiplier: f64,
+    /// The orbit at the refined energy.
+    pub orbit: PeriodicOrbit,
+}
+
+/// A family of periodic orbits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Family {
+    /// The orbits in order of the energy (the start first).
+    pub orbits: Vec<PeriodicOrbit>,
+    /// The bifurcations found between consecutive orbits.
+    pub bifurcations: Vec<Bifurcation>,
+    /// Why the family ends before `to` (None: it reached `to`).
+    pub stopped: Option<String>,
+}
+
+fn trace(o: &PeriodicOrbit) -> f64 {
+    o.dp[0][0] + o.dp[1][1]
+}
+
+fn orbit_at(
+    p: &Pendulum,
+    energy: f64,
+    seed: [f64; 2],
+    opts: &OrbitOptions,
+) -> Option<PeriodicOrbit> {
+    find_periodic_orbit(p, energy, seed, opts).ok()
+}
+
+/// The first section point's `(θ1, ω1)`, the seed of the next energy
+/// extrapolated linearly from the last two orbits.
+fn predict(a: &PeriodicOrbit, b: Option<&PeriodicOrbit>, energy: f64) -> [f64; 2] {
+    let pa = a.section_points[0];
+    match b {
+        Some(b) if b.energy != a.energy => {
+            let pb = b.section_points[0];
+            let s = (energy - a.energy) / (a.energy - b.energy);
+            [
+                pa[0] + s * wrap_angle(pa[0] - pb[0]),
+                pa[1] + s * (pa[1] - pb[1]),
+            ]
+        }
+        _ => pa,
+    }
+}
+
+/// The family of `start` continued in the energy to `cont.to`, with the
+/// bifurcations along it (see [`Continuation`], [`Bifurcation`]). Each new
+/// orbit is seeded by linear extrapolation from the last two and found by
+/// [`find_periodic_orbit`]; the step grows by 1.5 after an easy solve (at
+/// most 3 iterations), halves after a failure, and an orbit whose period
+/// jumps by more than 20 % (another family captured) counts as a failure.
+///
+/// # Errors
+/// [`AnalysisError::InvalidOption`] for bad continuation options.
+pub fn continue_orbit(
+    p: &Pendulum,
+    start: &PeriodicOrbit,
+    cont: &Continuation,
+    opts: &OrbitOptions,
+) -> Result<Family, AnalysisError> {
+    if !cont.to.is_finite() {
+        return invalid("to", cont.to, "must be finite");
+    }
+    if !(cont.step.is_finite() && cont.step > 0.0) {
+        return invalid("step", cont.step, "must be a finite number > 0");
+    }
+    if !(cont.max_step.is_finite() && cont.max_step >= cont.step) {
+        return invalid("max_step", cont.max_step, "must be finite and >= step");
+    }
+    if !(cont.min_step > 0.0 && cont.min_step <= cont.step) {
+        return invalid("min_step", cont.min_step, "must be in (0, step]");
+    }
+    if cont.max_orbits < 2 || cont.max_orbits > 1_000_000 {
+        return invalid("max_orbits", cont.max_orbits, "must be in 2..=1000000");
+    }
+    let opts = OrbitOptions {
+        returns: start.returns,
+        ..*opts
+    };
+    let dir = if cont.to >= start.energy { 1.0 } else { -1.0 };
+    let mut orbits = vec![start.clone()];
+    let mut bifurcations = Vec::new();
+    let mut step = cont.step;
+    let mut stopped = None;
+    while (cont.to - orbits[orbits.len() - 1].energy) * dir > 0.0 {
+        if orbits.len() >= cont.max_orbits {
+            stopped = Some(format!("max_orbits ({}) reached", cont.max_orbits));
+            break;
+        }
+        let last = &orbits[orbits.len() - 1];
+        let prev = orbits.len().checked_sub(2).map(|i| &orbits[i]);
+        let mut e = last.energy + dir * step;
+        if (e - cont.to) * dir > 0.0 {
+            e = cont.to;
+        }
+        let found = orbit_at(p, e, predict(last, prev, e), &opts)
+            .filter(|o| (o.period - last.period).abs() <= 0.2 * last.period);
+        match found {
+            Some(o) => {
+                for m in [2.0, -2.0] {
+                    if (trace(last) - m) * (trace(&o) - m) < 0.0 {
+                        bifurcations.push(refine(p, last, &o, m, &opts));
+                    }
+                }
+                if o.iterations <= 3 {
+                    step = (step * 1.5).min(cont.max_step);
+                }
+                orbits.push(o);
+            }
+            None => {
+                step *= 0.5;
+                if step < cont.min_step {
+                    stopped = Some(format!(
+                        "no orbit of the family found beyond E = {} (a fold of the family in the energy, or a loss of convergence)",
+                        last.energy
+                    ));
+                    break;
+                }
+            }
+        }
+    }
+    Ok(Family {
+        orbits,
+        bifurcations,
+        stopped,
+    })
+}
+
+/// Bisect the energy between `a` and `b` (where `tr DP − m` changes sign).
+fn refine(
+    p: &Pendulum,
+    a: &PeriodicOrbit,
+    b: &PeriodicOrbit,
+    m: f64,
+    opts: &OrbitOptions,
+) -> Bifurcation {
+    let (mut lo, mut hi) = (a.clone(), b.clone());
+    for _ in 0..60 {
+        let mid_e = 0.5 * (lo.energy + hi.energy);
+        if (trace(&lo) - m).abs() < 1e-8 || (hi.energy - lo.energy).abs() < 1e-12 {
+            break;
+        }
+        let seed = predict(&lo, Some(&hi), mid_e);
+        let Some(mid) = orbit_at(p, mid_e, seed, opts) else {
+            break;
+        };
+        if (trace(&lo) - m) * (trace(&mid) - m) <= 0.0 {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    let best = if (trace(&lo) - m).abs() <= (trace(&hi) - m).abs() {
+        lo
+    } else {
+        hi
+    };
+    Bifurcation {
+        energy: best.energy,
+        multiplier: m / 2.0,
+        orbit: best,
+    }
 }

@@ -197,3 +197,66 @@ fn bad_requests_are_refused_and_a_failed_newton_says_its_residual() {
         other => panic!("{other:?}"),
     }
 }
+
+#[test]
+fn the_normal_mode_families_continue_in_energy_to_their_bifurcations() {
+    use dpend_analysis::orbits::{continue_orbit, Continuation};
+    let p = pendulum();
+    for (in_phase, e_bif) in [(true, 10.196), (false, -0.955)] {
+        let (e, seed, _) = mode_seed(&p, in_phase, 0.01);
+        let o = find_periodic_orbit(&p, e, seed, &OrbitOptions::default()).unwrap();
+        let f = continue_orbit(&p, &o, &Continuation::to(15.0), &OrbitOptions::default()).unwrap();
+        assert!(f.stopped.is_none(), "{:?}", f.stopped);
+        let last = f.orbits.last().unwrap();
+        assert_eq!(last.energy, 15.0);
+        // Every member is an orbit of its energy; the energies increase and
+        // the period is a smooth function of the energy (each interior
+        // period within 1 % of the line through its neighbours: no jump to
+        // another family).
+        for w in f.orbits.windows(3) {
+            assert!(w[1].energy > w[0].energy && w[2].energy > w[1].energy);
+            assert!(w[1].residual < 1e-10);
+            let s = (w[1].energy - w[0].energy) / (w[2].energy - w[0].energy);
+            let line = w[0].period + s * (w[2].period - w[0].period);
+            let off = (w[1].period / line - 1.0).abs();
+            assert!(
+                off < 0.01,
+                "E {}: period {} vs {line}",
+                w[1].energy,
+                w[1].period
+            );
+        }
+        // One multiplier crosses +1: elliptic below, hyperbolic above.
+        let plus: Vec<_> = f
+            .bifurcations
+            .iter()
+            .filter(|b| b.multiplier == 1.0)
+            .collect();
+        assert_eq!(
+            plus.len(),
+            1,
+            "{:?}",
+            f.bifurcations.iter().map(|b| b.energy).collect::<Vec<_>>()
+        );
+        let b = plus[0];
+        let tr = b.orbit.dp[0][0] + b.orbit.dp[1][1];
+        eprintln!(
+            "in phase {in_phase}: {} orbits, tr DP = 2 at E = {:.9} ({:.2e})",
+            f.orbits.len(),
+            b.energy,
+            tr - 2.0
+        );
+        assert!((tr - 2.0).abs() < 1e-6, "{tr}");
+        assert!((b.energy - e_bif).abs() < 1e-2, "{}", b.energy);
+        // Fresh orbits just below and above (seeded from the bifurcating
+        // one): elliptic, then hyperbolic.
+        let s = b.orbit.section_points[0];
+        let below = find_periodic_orbit(&p, b.energy - 0.05, s, &OrbitOptions::default()).unwrap();
+        let above = find_periodic_orbit(&p, b.energy + 0.05, s, &OrbitOptions::default()).unwrap();
+        assert_eq!(
+            (below.stability, above.stability),
+            (Stability::Elliptic, Stability::Hyperbolic)
+        );
+        assert!(last.stability == Stability::Hyperbolic);
+    }
+}

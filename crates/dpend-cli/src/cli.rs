@@ -62,6 +62,16 @@ pub enum Command {
     /// stderr.
     #[command(allow_negative_numbers = true)]
     Indicators(crate::indicators::IndicatorsArgs),
+    /// Periodic orbits at a fixed energy: one from a seed on the section θ2 = 0, a search over seeds, or a family continued in the energy; period, Floquet multipliers, stability.
+    ///
+    /// Output rows: one orbit's trajectory over its period (the simulate
+    /// columns); a search's section points (orbit, period, returns, theta1,
+    /// omega1, trace, stability: 1 elliptic, −1 hyperbolic, −2 inverse
+    /// hyperbolic, 0 parabolic, residual); a family's orbits (energy,
+    /// period, trace, stability, theta1, omega1, residual). The orbits and
+    /// bifurcations in full are in the JSON summary.
+    #[command(allow_negative_numbers = true)]
+    Orbits(crate::orbits::OrbitsArgs),
     /// Periodic, quasi-periodic or chaotic? The verdict and the evidence (Lyapunov exponent, Poincaré section, spectrum).
     #[command(allow_negative_numbers = true)]
     Classify(crate::classify::ClassifyArgs),

@@ -28,6 +28,7 @@ pub mod lyapunov;
 pub mod map;
 pub mod merge;
 pub mod npy;
+pub mod orbits;
 pub mod output;
 pub mod plot;
 pub mod poincare;
@@ -115,6 +116,7 @@ pub fn main() -> ExitCode {
         cli::Command::Poincare(args) => poincare::poincare(args),
         cli::Command::Lyapunov(args) => lyapunov::lyapunov(args),
         cli::Command::Indicators(args) => indicators::run(args),
+        cli::Command::Orbits(args) => orbits::run(args),
         cli::Command::Classify(args) => classify::run(args),
         cli::Command::Linearize(args) => linearize::linearize(args),
         cli::Command::Linerr(args) => linearize::linerr(args),

@@ -939,6 +939,7 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
                     _ => "ω2 > 0",
                 },
             ),
+                fixed_points: Vec::new(),
             };
         let bytes = picture(&fig, png)?;
         if let Some(f) = png_out {

@@ -23,7 +23,7 @@ use dpend_plot::{
     PlotError, PoincarePlot, SpectrumPlot, Theme, TimeSeries, Trace,
 };
 use std::io::IsTerminal;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// The plot kinds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -99,6 +99,9 @@ pub struct PlotArgs {
     /// poincare map: seeds of ω1 over FROM:TO:N, rad/s (deg/s with --degrees) [default: -6:6:11].
     #[arg(long, value_name = "FROM:TO:N", allow_hyphen_values = true)]
     pub seed_omega: Option<String>,
+    /// poincare: draw the periodic orbits of this file (`dpend orbits --format json`, at the same energy) on the section: elliptic ones as circles, hyperbolic ones as crosses.
+    #[arg(long, value_name = "FILE.json")]
+    pub orbits: Option<PathBuf>,
     /// poincare: stop each orbit after this many crossings, >= 1 [default: none for one orbit, 500 per orbit of a map].
     #[arg(long)]
     pub max_crossings: Option<usize>,
@@ -173,6 +176,64 @@ pub struct AnimateArgs {
     /// No progress bar, warnings or summary on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+}
+
+/// The section points of the periodic orbits in `path` (the JSON of
+/// `dpend orbits`: one orbit or a search), `(point, elliptic)`; their
+/// energy must be the map's.
+fn orbit_points(path: &Path, energy: Option<f64>) -> anyhow::Result<Vec<([f64; 2], bool)>> {
+    let name = path.display();
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| usage(format!("cannot read the orbits file {name}: {e}")))?;
+    let doc: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| usage(format!("the orbits file {name} is not JSON: {e}")))?;
+    let summary = &doc["summary"];
+    let orbits: Vec<&serde_json::Value> = match summary.get("orbits").and_then(|o| o.as_array()) {
+        Some(list) => list.iter().collect(),
+        None if summary.get("section_points").is_some() => vec![summary],
+        None => {
+            return Err(usage(format!(
+                "the orbits file {name} has no orbits (write it with `dpend orbits --energy E --seed ... --format json` or a search)"
+            )))
+        }
+    };
+    let mut out = Vec::new();
+    for o in orbits {
+        let e = o["energy"].as_f64().unwrap_or(f64::NAN);
+        match energy {
+            Some(want) if (e - want).abs() <= 1e-9 * want.abs().max(1.0) => {}
+            Some(want) => {
+                return Err(usage(format!(
+                    "the orbits in {name} are at E = {e} J, the map at E = {want} J: they lie on another section"
+                )))
+            }
+            None => {
+                return Err(usage(
+                    "--orbits draws periodic orbits on a fixed-energy map: give --energy".to_string(),
+                ))
+            }
+        }
+        let elliptic = o["stability"].as_str() == Some("elliptic");
+        let pts = o["section_points"].as_array().ok_or_else(|| {
+            usage(format!(
+                "the orbits file {name}: an orbit without section_points"
+            ))
+        })?;
+        for pt in pts {
+            let xy = [pt[0].as_f64(), pt[1].as_f64()];
+            match xy {
+                [Some(x), Some(y)] if x.is_finite() && y.is_finite() => {
+                    out.push(([x, y], elliptic))
+                }
+                _ => {
+                    return Err(usage(format!(
+                        "the orbits file {name}: a section point is not two numbers"
+                    )))
+                }
+            }
+        }
+    }
+    Ok(out)
 }
 
 fn usage(msg: impl Into<String>) -> anyhow::Error {
@@ -508,6 +569,10 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                     format!("Poincaré section θ2 = 0, ω2 > 0 ({} crossings)", c.len()),
                 )
             };
+            let fixed_points = match &args.orbits {
+                Some(path) => orbit_points(path, args.energy)?,
+                None => Vec::new(),
+            };
             let fig = PoincarePlot {
                 points,
                 x_label: "θ1 (rad)".into(),
@@ -517,6 +582,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
                 } else {
                     title(&what)
                 },
+                fixed_points,
             };
             emit(args, &fig, &theme)?;
         }

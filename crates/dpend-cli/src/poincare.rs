@@ -82,7 +82,7 @@ fn coord(name: &str, what: &str) -> Result<Coord, UsageError> {
 }
 
 /// Parse `FROM:TO:N`.
-fn range(field: &str, text: &str, scale: f64) -> Result<([f64; 2], usize), UsageError> {
+pub(crate) fn range(field: &str, text: &str, scale: f64) -> Result<([f64; 2], usize), UsageError> {
     let parts: Vec<&str> = text.split(':').collect();
     let bad = || {
         UsageError(format!(

@@ -170,6 +170,7 @@ fn timeseries_phase_poincare_lyapunov_spectrum_linerr() {
             x_label: "θ1 (rad)".into(),
             y_label: "ω1 (rad/s)".into(),
             title: "section".into(),
+            fixed_points: Vec::new(),
         },
         (500, 400),
     );
@@ -252,6 +253,7 @@ fn bad_sizes_formats_and_empty_data_are_refused() {
         x_label: "".into(),
         y_label: "".into(),
         title: "".into(),
+        fixed_points: Vec::new(),
     };
     assert!(matches!(
         render_png(&empty, (200, 200), &th),

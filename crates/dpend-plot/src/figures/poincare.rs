@@ -18,6 +18,10 @@ pub struct PoincarePlot {
     pub y_label: String,
     /// The title.
     pub title: String,
+    /// Periodic orbits' points on the section, drawn on top: `(point,
+    /// elliptic)` — elliptic ones (centres of islands) as open circles,
+    /// the others (saddles) as crosses.
+    pub fixed_points: Vec<([f64; 2], bool)>,
 }
 
 impl Figure for PoincarePlot {
@@ -31,9 +35,14 @@ impl Figure for PoincarePlot {
                 "no crossings of the section (a longer run, or another section?)".into(),
             ));
         }
-        let (x0, x1) = bounds(self.points.iter().map(|p| p.1[0]), 0.04)
+        let xs = self
+            .points
+            .iter()
+            .map(|p| p.1)
+            .chain(self.fixed_points.iter().map(|f| f.0));
+        let (x0, x1) = bounds(xs.clone().map(|p| p[0]), 0.04)
             .ok_or_else(|| PlotError::NoData("no finite points".into()))?;
-        let (y0, y1) = bounds(self.points.iter().map(|p| p.1[1]), 0.04)
+        let (y0, y1) = bounds(xs.map(|p| p[1]), 0.04)
             .ok_or_else(|| PlotError::NoData("no finite points".into()))?;
         let rest = titled(area, theme, &self.title)?;
         let mut chart = ChartBuilder::on(&rest)
@@ -65,6 +74,56 @@ impl Figure for PoincarePlot {
                 Circle::new((p[0], p[1]), radius, theme.distinct(k, n).filled())
             }))
             .draw_err()?;
+        if !self.fixed_points.is_empty() {
+            let ink = RGBColor(20, 20, 20);
+            let halo = WHITE.stroke_width(7);
+            let elliptic: Vec<[f64; 2]> = self
+                .fixed_points
+                .iter()
+                .filter(|f| f.1)
+                .map(|f| f.0)
+                .collect();
+            let saddles: Vec<[f64; 2]> = self
+                .fixed_points
+                .iter()
+                .filter(|f| !f.1)
+                .map(|f| f.0)
+                .collect();
+            // A white halo under each marker keeps it readable on the dots.
+            chart
+                .draw_series(elliptic.iter().map(|p| Circle::new((p[0], p[1]), 7, halo)))
+                .draw_err()?;
+            chart
+                .draw_series(
+                    elliptic
+                        .iter()
+                        .map(|p| Circle::new((p[0], p[1]), 7, ink.stroke_width(3))),
+                )
+                .draw_err()?
+                .label(format!("elliptic periodic orbit ({})", elliptic.len()))
+                .legend(move |(x, y)| Circle::new((x, y), 6, ink.stroke_width(3)));
+            chart
+                .draw_series(saddles.iter().map(|p| Cross::new((p[0], p[1]), 8, halo)))
+                .draw_err()?;
+            let red = RGBColor(200, 30, 30);
+            chart
+                .draw_series(
+                    saddles
+                        .iter()
+                        .map(|p| Cross::new((p[0], p[1]), 8, red.stroke_width(3))),
+                )
+                .draw_err()?
+                .label(format!("hyperbolic periodic orbit ({})", saddles.len()))
+                .legend(move |(x, y)| Cross::new((x, y), 6, red.stroke_width(3)));
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.9))
+                .border_style(RGBColor(120, 120, 120))
+                .label_font(super::text(theme, theme.tick_size))
+                .draw()
+                .draw_err()?;
+        }
         Ok(())
     }
 
