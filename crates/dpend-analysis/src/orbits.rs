@@ -716,3 +716,173 @@ fn refine(
         orbit: best,
     }
 }
+
+/// A periodic response of a forced (driven, possibly damped) pendulum: a
+/// fixed point of the stroboscopic map over the drive's period.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ForcedOrbit {
+    /// The canonical state at `t0` (and, the angles modulo 2π, at `t0 + period`).
+    pub state: [f64; 4],
+    /// The period, s (the drive's, or a multiple of it).
+    pub period: f64,
+    /// The monodromy `∂x(t0 + T)/∂x(t0)` (central differences of the flow).
+    pub monodromy: [[f64; 4]; 4],
+    /// Its eigenvalues, the Floquet multipliers `(re, im)`, by modulus, largest first.
+    pub multipliers: [(f64, f64); 4],
+    /// Stable: every multiplier inside the unit circle.
+    pub stable: bool,
+    /// `max |x(t0 + T) − x(t0)|` (angles wrapped) at the solution.
+    pub residual: f64,
+    /// Newton iterations used.
+    pub iterations: usize,
+}
+
+/// A borrowed system for the integrators, which take theirs by value.
+struct ByRef<'a, S>(&'a S);
+
+impl<S: System<4>> System<4> for ByRef<'_, S> {
+    #[inline(always)]
+    fn rhs(&self, t: f64, y: &[f64; 4]) -> [f64; 4] {
+        self.0.rhs(t, y)
+    }
+}
+
+fn flow<S: System<4>>(
+    sys: &S,
+    t0: f64,
+    x: [f64; 4],
+    period: f64,
+    integrator: &Integrator,
+) -> Result<[f64; 4], AnalysisError> {
+    let r = integrator.run_until(ByRef(sys), t0, x, t0 + period, &Output::End, &[], |_| {
+        ControlFlow::Continue(())
+    })?;
+    Ok(r.y)
+}
+
+fn gap(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+    [
+        wrap_angle(a[0] - b[0]),
+        wrap_angle(a[1] - b[1]),
+        a[2] - b[2],
+        a[3] - b[3],
+    ]
+}
+
+/// The periodic orbit of period `period` (the drive's period or a multiple)
+/// of the forced system `sys` near the state `seed` at `t0`, by Newton's
+/// method on the stroboscopic map `x ↦ φ(t0 + T; t0, x)` with its
+/// monodromy from central differences of the flow (8 more integrations per
+/// iteration, steps `10⁻⁶ max(1, |x_j|)`), damped steps as
+/// [`find_periodic_orbit`]'s. For a forced system the orbit is isolated
+/// (no energy family), so `Φ − I` is invertible unless a multiplier is 1.
+/// `sys` is any vector field — `Pendulum::with_forces` of a drive and
+/// damping, for instance.
+///
+/// # Errors
+/// [`AnalysisError::InvalidOption`] for a bad period, seed or options;
+/// [`AnalysisError::NotConverged`] with the last residual.
+pub fn find_forced_orbit<S: System<4>>(
+    sys: &S,
+    t0: f64,
+    period: f64,
+    seed: [f64; 4],
+    opts: &OrbitOptions,
+) -> Result<ForcedOrbit, AnalysisError> {
+    if !(period.is_finite() && period > 0.0) {
+        return invalid("period", period, "must be a finite number > 0");
+    }
+    if !t0.is_finite() {
+        return invalid("t0", t0, "must be finite");
+    }
+    if seed.iter().any(|v| !v.is_finite()) {
+        return invalid(
+            "seed",
+            format!("{seed:?}"),
+            "every component must be finite",
+        );
+    }
+    check(0.0, &[0.0, 0.0], opts)?;
+    let integ = &opts.integrator;
+    let mut x = seed;
+    let mut f = gap(&flow(sys, t0, x, period, integ)?, &x);
+    let norm4 = |v: &[f64; 4]| v.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+    for it in 0..=opts.max_iterations {
+        // The monodromy by central differences (also at the solution, for
+        // the multipliers).
+        let mut phi = [[0.0; 4]; 4];
+        for j in 0..4 {
+            let h = 1e-6 * x[j].abs().max(1.0);
+            let (mut a, mut b) = (x, x);
+            a[j] += h;
+            b[j] -= h;
+            let d = gap(
+                &flow(sys, t0, a, period, integ)?,
+                &flow(sys, t0, b, period, integ)?,
+            );
+            for i in 0..4 {
+                phi[i][j] = d[i] / (2.0 * h);
+            }
+        }
+        let r = norm4(&f);
+        if r < opts.tol {
+            let m = nalgebra::Matrix4::from_fn(|i, j| phi[i][j]);
+            let mut ev: Vec<(f64, f64)> = m
+                .complex_eigenvalues()
+                .iter()
+                .map(|c| (c.re, c.im))
+                .collect();
+            ev.sort_by(|a, b| b.0.hypot(b.1).total_cmp(&a.0.hypot(a.1)));
+            let multipliers = [ev[0], ev[1], ev[2], ev[3]];
+            return Ok(ForcedOrbit {
+                state: x,
+                period,
+                monodromy: phi,
+                stable: multipliers.iter().all(|m| m.0.hypot(m.1) < 1.0),
+                multipliers,
+                residual: r,
+                iterations: it,
+            });
+        }
+        if it == opts.max_iterations {
+            break;
+        }
+        // (Φ − I) Δx = −F.
+        let a = nalgebra::Matrix4::from_fn(|i, j| phi[i][j] - if i == j { 1.0 } else { 0.0 });
+        let rhs = nalgebra::Vector4::new(-f[0], -f[1], -f[2], -f[3]);
+        let Some(dx) = a.lu().solve(&rhs) else {
+            return Err(AnalysisError::NotConverged {
+                what: "Φ − I is singular (a multiplier at 1)",
+                iterations: it,
+                residual: r,
+            });
+        };
+        let mut step = 1.0;
+        let mut accepted = false;
+        for _ in 0..9 {
+            let y = [0, 1, 2, 3].map(|i| x[i] + step * dx[i]);
+            if let Ok(fy) = flow(sys, t0, y, period, integ) {
+                let g = gap(&fy, &y);
+                if norm4(&g) < r || step < 1.0 / 128.0 {
+                    x = y;
+                    f = g;
+                    accepted = true;
+                    break;
+                }
+            }
+            step *= 0.5;
+        }
+        if !accepted {
+            return Err(AnalysisError::NotConverged {
+                what: "a Newton step of the forced orbit does not reduce the residual",
+                iterations: it,
+                residual: r,
+            });
+        }
+    }
+    Err(AnalysisError::NotConverged {
+        what: "Newton did not converge",
+        iterations: opts.max_iterations,
+        residual: norm4(&f),
+    })
+}

@@ -260,3 +260,90 @@ fn the_normal_mode_families_continue_in_energy_to_their_bifurcations() {
         assert!(last.stability == Stability::Hyperbolic);
     }
 }
+
+/// A weakly driven, damped pendulum: its periodic response against the
+/// linear steady state `Re[(G − Ω² M0 + iΩB)⁻¹ F e^{iΩt}]`, and its Floquet
+/// multipliers against `e^{μT}` of the linear system's eigenvalues μ.
+#[test]
+fn a_weakly_driven_damped_pendulum_has_the_linear_steady_state_and_multipliers() {
+    use dpend_analysis::orbits::find_forced_orbit;
+    use nalgebra::{Complex, Matrix2, Matrix4, Vector2};
+    let (b, omega) = (0.3, 2.0);
+    let period = std::f64::consts::TAU / omega;
+    let p0 = pendulum();
+    let [j1, j2, k, g1, g2] = p0.coefficients();
+    let m0 = Matrix2::new(j1, k, k, j2);
+    let mut errs = Vec::new();
+    for amp in [0.04, 0.02] {
+        let p = p0.with_forces(move |t: f64, _y: &[f64; 4], w: [f64; 2]| {
+            [amp * (omega * t).cos() - b * w[0], -b * w[1]]
+        });
+        // The linear response: Z = (G − Ω² M0 + iΩ B)⁻¹ F.
+        let c = |x: f64| Complex::new(x, 0.0);
+        let a = Matrix2::new(
+            c(g1) - c(omega * omega * j1) + Complex::new(0.0, omega * b),
+            -c(omega * omega * k),
+            -c(omega * omega * k),
+            c(g2) - c(omega * omega * j2) + Complex::new(0.0, omega * b),
+        );
+        let z = a.lu().solve(&Vector2::new(c(amp), c(0.0))).unwrap();
+        let theta = [z[0].re, z[1].re];
+        let w = [-omega * z[0].im, -omega * z[1].im];
+        let o = find_forced_orbit(&p, 0.0, period, [0.0; 4], &OrbitOptions::default()).unwrap();
+        let v = p.velocities(&o.state);
+        let got = [o.state[0], o.state[1], v[0], v[1]];
+        let want = [theta[0], theta[1], w[0], w[1]];
+        let scale = want.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let err = got
+            .iter()
+            .zip(&want)
+            .fold(0.0f64, |m, (g, w)| m.max((g - w).abs()))
+            / scale;
+        eprintln!(
+            "A = {amp}: response {got:?} vs linear {want:?}: relative {err:.3e}; multipliers {:?}",
+            o.multipliers
+        );
+        assert!(o.residual < 1e-10 && o.stable);
+        errs.push(err);
+        // Multipliers: e^{μ T} of the linear system [[0, I], [−M0⁻¹G, −M0⁻¹B]].
+        let mi = m0.try_inverse().unwrap();
+        let (kg, kb) = (mi * Matrix2::new(g1, 0.0, 0.0, g2), mi * b);
+        let lin = Matrix4::new(
+            0.0,
+            0.0,
+            1.0,
+            0.0,
+            0.0,
+            0.0,
+            0.0,
+            1.0,
+            -kg[(0, 0)],
+            -kg[(0, 1)],
+            -kb[(0, 0)],
+            -kb[(0, 1)],
+            -kg[(1, 0)],
+            -kg[(1, 1)],
+            -kb[(1, 0)],
+            -kb[(1, 1)],
+        );
+        let mut want_m: Vec<Complex<f64>> = lin
+            .complex_eigenvalues()
+            .iter()
+            .map(|mu| (mu * period).exp())
+            .collect();
+        for got in o.multipliers {
+            let g = Complex::new(got.0, got.1);
+            let (i, d) = want_m
+                .iter()
+                .enumerate()
+                .map(|(i, w)| (i, (w - g).norm()))
+                .fold((0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            assert!(d < 1e-4, "multiplier {g} vs {:?}", want_m);
+            want_m.remove(i);
+        }
+    }
+    // The nonlinear correction is of relative order A²: half the drive, a
+    // quarter of the difference.
+    let ratio = errs[0] / errs[1];
+    assert!((3.0..5.0).contains(&ratio), "{errs:?}");
+}
