@@ -603,7 +603,10 @@ fn predict(a: &PeriodicOrbit, b: Option<&PeriodicOrbit>, energy: f64) -> [f64; 2
 /// orbit is seeded by linear extrapolation from the last two and found by
 /// [`find_periodic_orbit`]; the step grows by 1.5 after an easy solve (at
 /// most 3 iterations), halves after a failure, and an orbit whose period
-/// jumps by more than 20 % (another family captured) counts as a failure.
+/// jumps by more than 20 % (another family captured), or whose `tr DP`
+/// (clipped to [−4, 4]) moves by more than 0.25 (a crossing of ±2 stepped
+/// over, or a jump onto a branch born at a bifurcation), counts as a
+/// failure.
 ///
 /// # Errors
 /// [`AnalysisError::InvalidOption`] for bad continuation options.
@@ -648,8 +651,14 @@ pub fn continue_orbit(
         if (e - cont.to) * dir > 0.0 {
             e = cont.to;
         }
-        let found = orbit_at(p, e, predict(last, prev, e), &opts)
-            .filter(|o| (o.period - last.period).abs() <= 0.2 * last.period);
+        // A step is accepted when the period moves by at most 20 % (no
+        // jump to another family) and, near the stability boundaries, tr DP
+        // by at most 0.25 (so that crossings of ±2 are not stepped over).
+        let clip = |o: &PeriodicOrbit| trace(o).clamp(-4.0, 4.0);
+        let found = orbit_at(p, e, predict(last, prev, e), &opts).filter(|o| {
+            (o.period - last.period).abs() <= 0.2 * last.period
+                && ((clip(o) - clip(last)).abs() <= 0.25 || step <= cont.min_step)
+        });
         match found {
             Some(o) => {
                 for m in [2.0, -2.0] {

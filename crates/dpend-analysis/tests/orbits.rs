@@ -202,13 +202,18 @@ fn bad_requests_are_refused_and_a_failed_newton_says_its_residual() {
 fn the_normal_mode_families_continue_in_energy_to_their_bifurcations() {
     use dpend_analysis::orbits::{continue_orbit, Continuation};
     let p = pendulum();
-    for (in_phase, e_bif) in [(true, 10.196), (false, -0.955)] {
+    for (in_phase, e_bif) in [(true, 10.196), (false, -15.394)] {
         let (e, seed, _) = mode_seed(&p, in_phase, 0.01);
         let o = find_periodic_orbit(&p, e, seed, &OrbitOptions::default()).unwrap();
         let f = continue_orbit(&p, &o, &Continuation::to(15.0), &OrbitOptions::default()).unwrap();
         assert!(f.stopped.is_none(), "{:?}", f.stopped);
         let last = f.orbits.last().unwrap();
         assert_eq!(last.energy, 15.0);
+        // The normal modes' families are symmetric under the mirror
+        // (θ, p) → (−θ, p) composed with time reversal: they cross the
+        // section at θ1 = 0, all of them (a jump to the asymmetric branch
+        // born at the pitchfork would leave it).
+        assert!(f.orbits.iter().all(|o| o.section_points[0][0].abs() < 1e-9));
         // Every member is an orbit of its energy; the energies increase and
         // the period is a smooth function of the energy (each interior
         // period within 1 % of the line through its neighbours: no jump to
