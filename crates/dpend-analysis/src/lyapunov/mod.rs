@@ -72,7 +72,7 @@
 //! ```
 
 mod benettin;
-mod indicators;
+pub mod indicators;
 mod separation;
 mod spectrum;
 mod tangent;
