@@ -269,9 +269,10 @@ fn check_options(t0: f64, y0: &[f64; 4], o: &IndicatorOptions) -> Result<(), Ana
 /// use dpend_models::Pendulum;
 /// let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81)?;
 /// let o = IndicatorOptions { duration: 100.0, ..IndicatorOptions::default() };
-/// // A small oscillation: regular, MEGNO near 2.
-/// let r = indicators(&p, 0.0, [0.3, 0.3, 0.0, 0.0], &o)?;
-/// assert!((r.last.mean_megno - 2.0).abs() < 0.3);
+/// // An oscillation of both modes: regular (a torus), MEGNO tending to 2
+/// // (1.73 at t = 100).
+/// let r = indicators(&p, 0.0, [0.5, -0.5, 0.0, 0.0], &o)?;
+/// assert!((r.last.mean_megno - 2.0).abs() < 0.5);
 /// // Problem S: chaotic, MEGNO far above 2 and SALI at the floor.
 /// let c = indicators(&p, 0.0, [2.0, 2.5, 0.0, 0.0], &o)?;
 /// assert!(c.last.mean_megno > 10.0 && c.sali_floor_time.is_some());
