@@ -72,6 +72,15 @@ pub enum Quantity {
         /// is given).
         energy: f64,
     },
+    /// A chaos indicator at T from the tangent flow (MEGNO, FLI, SALI or
+    /// GALI_k; see [`crate::tangent`]): RK4 lanes only (other methods give
+    /// NaN; [`crate::MapSpec::validate`] rejects them).
+    Indicator {
+        /// Which one.
+        which: crate::tangent::Indicator,
+        /// Steps between renormalisations of the deviation vectors (>= 1).
+        renorm_steps: usize,
+    },
 }
 
 impl Quantity {

@@ -490,6 +490,7 @@ fn finish<const C: bool>(ch: &Chunk<C>, l: usize, s: &Setup, out: &mut [f64], fl
         Quantity::Poincare { crossings, .. } => {
             out[2 * crossings * i..2 * crossings * (i + 1)].fill(f64::NAN)
         }
+        Quantity::Indicator { .. } => out[i] = f64::NAN,
         Quantity::Work => {
             let attempts = ch.accepted[l] + ch.rejected[l];
             out[3 * i] = ch.accepted[l] as f64;

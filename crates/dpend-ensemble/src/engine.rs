@@ -340,7 +340,9 @@ fn tile_body(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) 
 /// [`tile_body`] with the lanes' coupling fixed (`C`).
 #[inline(always)]
 fn tile_body_as<const C: bool>(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) {
-    if matches!(q, Quantity::Poincare { .. }) && !matches!(opts.method, Method::Rk4 { .. }) {
+    if matches!(q, Quantity::Poincare { .. } | Quantity::Indicator { .. })
+        && !matches!(opts.method, Method::Rk4 { .. })
+    {
         // Only the RK4 lanes locate section crossings (MapSpec::validate
         // rejects other methods for this kind with a message).
         out.fill(f64::NAN);
@@ -360,6 +362,10 @@ fn tile_body_as<const C: bool>(q: &Quantity, members: &[Member], opts: &Options,
     match *q {
         Quantity::FlipTime => flip_tile::<C>(members, opts, out),
         Quantity::Ftle { d0, renorm_steps } => ftle_tile::<C>(members, opts, d0, renorm_steps, out),
+        Quantity::Indicator {
+            which,
+            renorm_steps,
+        } => crate::tangent::tile::<C>(which, renorm_steps, members, dt, opts.t_end, out),
         Quantity::Poincare {
             crossings, section, ..
         } => poincare_tile::<C>(members, opts, crossings, &section, out),

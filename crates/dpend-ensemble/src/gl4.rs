@@ -586,7 +586,9 @@ pub(crate) fn tile<const C: bool>(
             }
             Quantity::Ftle { .. } => out[i] = acc[ch][l] / t_end,
             // Not reached: `engine::tile_body` keeps this kind on the RK4 lanes.
-            Quantity::Poincare { .. } => out[w * i..w * i + w].fill(f64::NAN),
+            Quantity::Poincare { .. } | Quantity::Indicator { .. } => {
+                out[w * i..w * i + w].fill(f64::NAN)
+            }
             Quantity::EnergyError => {
                 let h0 = m.pendulum.energy(&m.y0).total;
                 let h = m.pendulum.energy(&y).total;

@@ -25,6 +25,10 @@
 //!   (a flipped lane, or one with all its Poincaré crossings, is swapped
 //!   out, so it costs nothing afterwards and a tile stops when all its
 //!   lanes have);
+//! - [`tangent`]: the chaos indicators (MEGNO, FLI, SALI, GALI_k) from the
+//!   state and its deviation vectors on RK4 lanes, with a lane-wise
+//!   Jacobian–vector product; each lane bit for bit the single-orbit
+//!   reference [`tangent::orbit`];
 //! - [`map`]: grids over two axes among θ1, θ2, ω1, ω2, m1, m2, l1, l2, g,
 //!   computed row block by row block (so a map can be sharded and its rows
 //!   streamed to a file); for [`Quantity::Poincare`] the grid is one of
@@ -52,7 +56,9 @@ pub mod engine;
 pub mod gl4;
 pub mod lanes;
 pub mod map;
+pub mod tangent;
 
+pub use tangent::Indicator;
 pub use engine::{run, run_tile, Member, Method, Options, Quantity, TILE};
 pub use map::{
     section_min_energy, seed_params, shard_rows, with_param, Axis, MapSpec, Param, MAX_CROSSINGS,

@@ -323,6 +323,35 @@ impl MapSpec {
                 });
             }
         }
+        if let Quantity::Indicator {
+            which,
+            renorm_steps,
+        } = self.quantity
+        {
+            if !matches!(self.options.method, Method::Rk4 { .. }) {
+                return Err(ModelError::InvalidParameter {
+                    field: "method",
+                    value: f64::NAN,
+                    allowed: "the chaos indicators integrate the tangent flow with RK4 lanes only",
+                });
+            }
+            if renorm_steps == 0 {
+                return Err(ModelError::InvalidParameter {
+                    field: "renorm",
+                    value: 0.0,
+                    allowed: "must be >= 1",
+                });
+            }
+            if let crate::Indicator::Gali(k) = which {
+                if !(2..=4).contains(&k) {
+                    return Err(ModelError::InvalidParameter {
+                        field: "k",
+                        value: k as f64,
+                        allowed: "GALI_k needs k = 2, 3 or 4",
+                    });
+                }
+            }
+        }
         let t_end = self.options.t_end;
         if !(t_end > 0.0 && t_end.is_finite()) {
             return Err(ModelError::InvalidParameter {
