@@ -91,28 +91,18 @@ pub struct OrbitIndicators {
 }
 
 /// `(sin θ1, cos θ1, sin θ2, cos θ2)` of one lane.
-type Trig = [f64; 4];
+pub type Trig = [f64; 4];
+
+/// What the Jacobian–vector products of one lane reuse from its
+/// right-hand side: `[K sin Δ, K cos Δ, M12, 1/det, ω1, ω2, ω1 ω2, cos θ1, cos θ2]`.
+pub type Aux = [f64; 9];
 
 /// The right-hand side `f(y)` of one pendulum with coefficients `co`
-/// (`[J1, J2, K, G1, G2, J1 J2 − K², C]`) and `J(y) v` for each of the
-/// vectors `v`, from the angles' sines and cosines `tr`. The state part is
-/// [`crate::lanes::rhs`]'s operations (with `COUPLED`, its rotor branch);
-/// `J v`, with `Δ = θ1 − θ2`, `dΔ = v0 − v1`, `κ = K sin Δ dΔ`:
-///
-/// ```text
-///   d det = 2 M12 κ,   d M12 = −κ
-///   dω1 = (κ p2 + J2 v2 − M12 v3 − ω1 d det) / det
-///   dω2 = (κ p1 + J1 v3 − M12 v2 − ω2 d det) / det
-///   d t3 = K cos Δ dΔ ω1 ω2 + K sin Δ (dω1 ω2 + ω1 dω2)
-///   J v = (dω1, dω2, −G1 cos θ1 v0 − d t3, −G2 cos θ2 v1 + d t3)
-/// ```
+/// (`[J1, J2, K, G1, G2, J1 J2 − K², C]`) from the angles' sines and
+/// cosines `tr`: [`crate::lanes::rhs`]'s operations (with `COUPLED`, its
+/// rotor branch), and what [`jvp_one`] needs of them.
 #[inline(always)]
-pub fn tangent_rhs_one<const COUPLED: bool, const NV: usize>(
-    co: &[f64; 7],
-    tr: &Trig,
-    y: &[f64; 4],
-    v: &[[f64; 4]; NV],
-) -> ([f64; 4], [[f64; 4]; NV]) {
+pub fn state_one<const COUPLED: bool>(co: &[f64; 7], tr: &Trig, y: &[f64; 4]) -> ([f64; 4], Aux) {
     let [j1, j2, k, g1, g2, det0, c0] = *co;
     let [s1, c1, s2, c2] = *tr;
     let sd = madd(s1, c2, -(c1 * s2));
@@ -127,19 +117,49 @@ pub fn tangent_rhs_one<const COUPLED: bool, const NV: usize>(
     };
     let w1 = madd(j2, y[2], -(m12 * y[3])) * inv;
     let w2 = madd(j1, y[3], -(m12 * y[2])) * inv;
-    let ww = w1 * w2;
-    let t3 = ks * ww;
+    let t3 = ks * w1 * w2;
     let f = [w1, w2, madd(-g1, s1, -t3), madd(-g2, s2, t3)];
+    (f, [ks, kc, m12, inv, w1, w2, w1 * w2, c1, c2])
+}
+
+/// `J(y) a` for one pendulum, from [`state_one`]'s `aux`. With
+/// `Δ = θ1 − θ2`, `dΔ = a0 − a1`, `κ = K sin Δ dΔ`:
+///
+/// ```text
+///   d det = 2 M12 κ,   d M12 = −κ
+///   dω1 = (κ p2 + J2 a2 − M12 a3 − ω1 d det) / det
+///   dω2 = (κ p1 + J1 a3 − M12 a2 − ω2 d det) / det
+///   d t3 = K cos Δ dΔ ω1 ω2 + K sin Δ (dω1 ω2 + ω1 dω2)
+///   J a = (dω1, dω2, −G1 cos θ1 a0 − d t3, −G2 cos θ2 a1 + d t3)
+/// ```
+///
+/// (the derivation of `dpend_models`'s `impl Jacobian<4> for Pendulum`,
+/// applied to `a` without forming the matrix; tested against it).
+#[inline(always)]
+pub fn jvp_one(co: &[f64; 7], aux: &Aux, y: &[f64; 4], a: &[f64; 4]) -> [f64; 4] {
+    let [j1, j2, _, g1, g2, _, _] = *co;
+    let [ks, kc, m12, inv, w1, w2, ww, c1, c2] = *aux;
+    let dd = a[0] - a[1];
+    let kap = ks * dd;
+    let ddet = 2.0 * m12 * kap;
+    let dw1 = (madd(kap, y[3], madd(j2, a[2], -(m12 * a[3]))) - w1 * ddet) * inv;
+    let dw2 = (madd(kap, y[2], madd(j1, a[3], -(m12 * a[2]))) - w2 * ddet) * inv;
+    let dt3 = madd(kc * dd, ww, ks * madd(dw1, w2, w1 * dw2));
+    [dw1, dw2, madd(-g1, c1 * a[0], -dt3), madd(-g2, c2 * a[1], dt3)]
+}
+
+/// [`state_one`] and [`jvp_one`] for each of `v`: `(f(y), [J v])`.
+#[inline(always)]
+pub fn tangent_rhs_one<const COUPLED: bool, const NV: usize>(
+    co: &[f64; 7],
+    tr: &Trig,
+    y: &[f64; 4],
+    v: &[[f64; 4]; NV],
+) -> ([f64; 4], [[f64; 4]; NV]) {
+    let (f, aux) = state_one::<COUPLED>(co, tr, y);
     let mut jv = [[0.0; 4]; NV];
     for q in 0..NV {
-        let a = &v[q];
-        let dd = a[0] - a[1];
-        let kap = ks * dd;
-        let ddet = 2.0 * m12 * kap;
-        let dw1 = (madd(kap, y[3], madd(j2, a[2], -(m12 * a[3]))) - w1 * ddet) * inv;
-        let dw2 = (madd(kap, y[2], madd(j1, a[3], -(m12 * a[2]))) - w2 * ddet) * inv;
-        let dt3 = madd(kc * dd, ww, ks * madd(dw1, w2, w1 * dw2));
-        jv[q] = [dw1, dw2, madd(-g1, c1 * a[0], -dt3), madd(-g2, c2 * a[1], dt3)];
+        jv[q] = jvp_one(co, &aux, y, &v[q]);
     }
     (f, jv)
 }
@@ -361,13 +381,24 @@ struct Chunk<const NV: usize> {
 }
 
 impl<const NV: usize> Chunk<NV> {
+    const ZERO: Self = Self {
+        y: [[0.0; LANES]; 4],
+        v: [[[0.0; LANES]; 4]; NV],
+        m: [[0.0; LANES]; 2],
+    };
+
     #[inline(always)]
     fn lane(&self, i: usize) -> One<NV> {
-        One {
-            y: std::array::from_fn(|j| self.y[j][i]),
-            v: std::array::from_fn(|q| std::array::from_fn(|j| self.v[q][j][i])),
+        let mut o = One {
+            y: [self.y[0][i], self.y[1][i], self.y[2][i], self.y[3][i]],
+            v: [[0.0; 4]; NV],
             m: [self.m[0][i], self.m[1][i]],
+        };
+        for q in 0..NV {
+            let w = &self.v[q];
+            o.v[q] = [w[0][i], w[1][i], w[2][i], w[3][i]];
         }
+        o
     }
     #[inline(always)]
     fn set_lane(&mut self, i: usize, o: &One<NV>) {
@@ -382,65 +413,138 @@ impl<const NV: usize> Chunk<NV> {
     }
 }
 
-/// The derivative of a chunk at `s` (lane `sin_cos`; every angle within range).
+/// The derivative of a chunk at `s` into `out` (lane `sin_cos`; every
+/// angle within range). Short lane loops, each a call of one lane's scalar
+/// function: the state with its auxiliaries, then each vector's `J v`, then
+/// the MEGNO integrands, so that every loop vectorises.
 #[inline(always)]
 fn chunk_rhs<const C: bool, const NV: usize>(
     co: &[[f64; LANES]; 7],
     e: &Chunk<NV>,
     s: f64,
     tos: f64,
-) -> Chunk<NV> {
+    out: &mut Chunk<NV>,
+) {
     let (s1, c1) = lanes::sin_cos(&e.y[0]);
     let (s2, c2) = lanes::sin_cos(&e.y[1]);
-    let mut out = *e;
+    let mut aux = [[0.0; LANES]; 9];
     for i in 0..LANES {
-        let c = std::array::from_fn(|j| co[j][i]);
-        let o = ext_rhs_one::<C, NV>(&c, &[s1[i], c1[i], s2[i], c2[i]], &e.lane(i), s, tos);
-        out.set_lane(i, &o);
+        let c = [co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i]];
+        let y = [e.y[0][i], e.y[1][i], e.y[2][i], e.y[3][i]];
+        let (f, a) = state_one::<C>(&c, &[s1[i], c1[i], s2[i], c2[i]], &y);
+        for j in 0..4 {
+            out.y[j][i] = f[j];
+        }
+        for j in 0..9 {
+            aux[j][i] = a[j];
+        }
     }
-    out
+    for q in 0..NV {
+        let (w, o) = (&e.v[q], &mut out.v[q]);
+        for i in 0..LANES {
+            let c = [co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i]];
+            let a = [
+                aux[0][i], aux[1][i], aux[2][i], aux[3][i], aux[4][i], aux[5][i], aux[6][i],
+                aux[7][i], aux[8][i],
+            ];
+            let y = [e.y[0][i], e.y[1][i], e.y[2][i], e.y[3][i]];
+            let d = jvp_one(&c, &a, &y, &[w[0][i], w[1][i], w[2][i], w[3][i]]);
+            for j in 0..4 {
+                o[j][i] = d[j];
+            }
+        }
+    }
+    for i in 0..LANES {
+        let (w, d) = (&e.v[0], &out.v[0]);
+        let (a, b) = megno_rhs_one(
+            &[w[0][i], w[1][i], w[2][i], w[3][i]],
+            &[d[0][i], d[1][i], d[2][i], d[3][i]],
+            e.m[0][i],
+            s,
+            tos,
+        );
+        out.m[0][i] = a;
+        out.m[1][i] = b;
+    }
 }
 
-/// `e + a k`, lane by lane.
+/// `e + a k` into `out`, component by component (`axpy_one`'s operations).
 #[inline(always)]
-fn chunk_axpy<const NV: usize>(e: &Chunk<NV>, a: f64, k: &Chunk<NV>) -> Chunk<NV> {
-    let mut out = *e;
-    for i in 0..LANES {
-        out.set_lane(i, &axpy_one(&e.lane(i), a, &k.lane(i)));
+fn chunk_axpy<const NV: usize>(e: &Chunk<NV>, a: f64, k: &Chunk<NV>, out: &mut Chunk<NV>) {
+    for j in 0..4 {
+        for i in 0..LANES {
+            out.y[j][i] = madd(a, k.y[j][i], e.y[j][i]);
+        }
     }
-    out
+    for q in 0..NV {
+        for j in 0..4 {
+            for i in 0..LANES {
+                out.v[q][j][i] = madd(a, k.v[q][j][i], e.v[q][j][i]);
+            }
+        }
+    }
+    for j in 0..2 {
+        for i in 0..LANES {
+            out.m[j][i] = madd(a, k.m[j][i], e.m[j][i]);
+        }
+    }
 }
 
-/// One RK4 step of a chunk.
+/// The stages and the stage argument of a chunk's step.
+struct Work<const NV: usize> {
+    k: [Chunk<NV>; 4],
+    arg: Chunk<NV>,
+}
+
+/// One RK4 step of a chunk, in place.
 #[inline(always)]
 fn chunk_step<const C: bool, const NV: usize>(
     co: &[[f64; LANES]; 7],
-    e: &Chunk<NV>,
+    e: &mut Chunk<NV>,
+    w: &mut Work<NV>,
     t: f64,
     hs: f64,
-) -> Chunk<NV> {
+) {
     if !lanes::angles_within(&e.y, 0.5 * TRIG_LIMIT) {
-        let mut out = *e;
         for i in 0..LANES {
             let c = std::array::from_fn(|j| co[j][i]);
-            out.set_lane(i, &step_one::<C, NV>(&c, &e.lane(i), t, hs));
+            let o = step_one::<C, NV>(&c, &e.lane(i), t, hs);
+            e.set_lane(i, &o);
         }
-        return out;
+        return;
     }
     let half = hs * 0.5;
     let (sm, se) = (t + half, t + hs);
     let (tm, te) = (two_over(sm), two_over(se));
-    let k1 = chunk_rhs::<C, NV>(co, e, t, two_over(t));
-    let k2 = chunk_rhs::<C, NV>(co, &chunk_axpy(e, half, &k1), sm, tm);
-    let k3 = chunk_rhs::<C, NV>(co, &chunk_axpy(e, half, &k2), sm, tm);
-    let k4 = chunk_rhs::<C, NV>(co, &chunk_axpy(e, hs, &k3), se, te);
+    let Work { k, arg } = w;
+    let [k1, k2, k3, k4] = k;
+    chunk_rhs::<C, NV>(co, e, t, two_over(t), k1);
+    chunk_axpy(e, half, k1, arg);
+    chunk_rhs::<C, NV>(co, arg, sm, tm, k2);
+    chunk_axpy(e, half, k2, arg);
+    chunk_rhs::<C, NV>(co, arg, sm, tm, k3);
+    chunk_axpy(e, hs, k3, arg);
+    chunk_rhs::<C, NV>(co, arg, se, te, k4);
     let h6 = hs / 6.0;
-    let mut out = *e;
-    for i in 0..LANES {
-        let o = combine_one(&e.lane(i), [&k1.lane(i), &k2.lane(i), &k3.lane(i), &k4.lane(i)], h6);
-        out.set_lane(i, &o);
+    let inc = dpend_ode::rk4::increment;
+    for j in 0..4 {
+        for i in 0..LANES {
+            e.y[j][i] = inc(e.y[j][i], k1.y[j][i], k2.y[j][i], k3.y[j][i], k4.y[j][i], h6);
+        }
     }
-    out
+    for q in 0..NV {
+        for j in 0..4 {
+            for i in 0..LANES {
+                let (a, b, c, d) = (k1.v[q][j][i], k2.v[q][j][i], k3.v[q][j][i], k4.v[q][j][i]);
+                e.v[q][j][i] = inc(e.v[q][j][i], a, b, c, d, h6);
+            }
+        }
+    }
+    for j in 0..2 {
+        for i in 0..LANES {
+            e.m[j][i] = inc(e.m[j][i], k1.m[j][i], k2.m[j][i], k3.m[j][i], k4.m[j][i], h6);
+        }
+    }
 }
 
 /// The indicator `which` of every member of a tile, RK4 lanes at step `dt`
@@ -476,14 +580,11 @@ fn tile_nv<const C: bool, const NV: usize>(
     let nch = n.div_ceil(LANES);
     let frame = dpend_analysis::lyapunov::random_frame(SEED);
     let mut co = vec![[[0.0; LANES]; 7]; nch];
-    let mut ch = vec![
-        Chunk::<NV> {
-            y: [[0.0; LANES]; 4],
-            v: [[[0.0; LANES]; 4]; NV],
-            m: [[0.0; LANES]; 2],
-        };
-        nch
-    ];
+    let mut ch = vec![Chunk::<NV>::ZERO; nch];
+    let mut work = Work::<NV> {
+        k: [Chunk::ZERO; 4],
+        arg: Chunk::ZERO,
+    };
     for slot in 0..nch * LANES {
         // Padding lanes copy the first member.
         let m = &members[if slot < n { slot } else { 0 }];
@@ -504,7 +605,7 @@ fn tile_nv<const C: bool, const NV: usize>(
     let mut fli = vec![[0.0f64; LANES]; nch];
     for (k, (t, hs, last)) in steps(dt, t_end).enumerate() {
         for c in 0..nch {
-            ch[c] = chunk_step::<C, NV>(&co[c], &ch[c], t, hs);
+            chunk_step::<C, NV>(&co[c], &mut ch[c], &mut work, t, hs);
         }
         if (k + 1) % every == 0 || last {
             for c in 0..nch {
