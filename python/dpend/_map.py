@@ -105,6 +105,11 @@ Args:
         "energy-error": relative energy error |H(T) − H(0)|/|H(0)| at t_end;
         "final": canonical state (θ1, θ2, p1, p2) at t_end, shape (ny, nx, 4);
         "work": accepted steps, rejected attempts, evaluations, (ny, nx, 3);
+        "megno": the mean MEGNO <Y> at t_end (about 2 regular, 0 near a
+            stable periodic orbit, λ1 t_end / 2 chaotic); "fli": the fast
+            Lyapunov indicator sup ln |v|; "sali": SALI at t_end; "gali":
+            GALI_k at t_end (k = 2, 3 or 4); SALI and GALI at least 1e-16.
+            The tangent flow on RK4 lanes (docs/indicators.md, "Maps");
         "poincare": fixed-energy Poincaré map, seeds on the section at
             `energy`, the first `crossings` crossings, (ny, nx, K, 2).
     x: the column axis, (NAME, FROM, TO, N): NAME one of theta1, theta2,
@@ -134,7 +139,9 @@ Keyword options (the CLI's flags; all optional):
         rtol, atol: the tolerances of dopri5 (default 1e-9 each).
     t_end: end time, s (default 10; 1000 for poincare).
     d0: initial separation of the twin trajectory (ftle), in (0, 1),
-        default 1e-8; renorm: steps between renormalisations, default 10.
+        default 1e-8; renorm: steps between renormalisations (of the
+        twin, or of the deviation vectors for megno, fli, sali, gali),
+        default 10; k: GALI_k's k (gali), 2 (default), 3 or 4.
     energy: the energy of every seed, J (poincare, required);
         crossings: crossings recorded per orbit, 1..=100000 (default 200);
         section: ("theta2", 0.0) (default) or ("theta1", VALUE), crossed

@@ -292,7 +292,7 @@ def linearization_error(pendulum: Pendulum, deflections: ArrayLike | None = None
 # --- maps (dpend.map wraps this dict into a MapResult; dpend.dask.map) ---------
 
 MapAxis = tuple[str, float, float, int]
-MapKind = Literal["flip", "ftle", "energy-error", "energy_error", "final", "work", "poincare"]
+MapKind = Literal["flip", "ftle", "energy-error", "energy_error", "final", "work", "megno", "fli", "sali", "gali", "poincare"]
 
 def map(kind: MapKind, x: MapAxis | None = None, y: MapAxis | None = None, *,
         pendulum: Pendulum | None = None, preset: str | None = None, config: str | None = None,
@@ -305,7 +305,8 @@ def map(kind: MapKind, x: MapAxis | None = None, y: MapAxis | None = None, *,
         p1: float | None = None, p2: float | None = None, degrees: bool = False,
         method: Literal["rk4", "gauss4", "gl4", "dopri5"] | None = None, step: float | None = None,
         rtol: float | None = None, atol: float | None = None, t_end: float | None = None,
-        d0: float = 1e-8, renorm: int = 10, energy: float | None = None, crossings: int | None = None,
+        d0: float = 1e-8, renorm: int = 10, k: int | None = None, energy: float | None = None,
+        crossings: int | None = None,
         section: tuple[str, float] | str | None = None,
         direction: Literal["rising", "falling"] | None = None,
         shard: tuple[int, int] | str | None = None, plan_only: bool = False) -> dict[str, Any]: ...

@@ -125,6 +125,12 @@ CASES = [
         ["--t-end", "1", "--method", "dopri5", "--rtol", "1e-6", "--atol", "1e-6"],
     ),
     ("work", X, Y, dict(t_end=0.5, method="gl4"), ["--t-end", "0.5", "--method", "gauss4"]),
+    # The chaos indicators (tangent-flow RK4 lanes).
+    ("megno", X, Y, dict(t_end=2.0), ["--t-end", "2"]),
+    ("fli", X, Y, dict(t_end=1.5, renorm=7, step=0.02), ["--t-end", "1.5", "--renorm", "7", "--step", "0.02"]),
+    ("sali", X, Y, dict(t_end=2.0, l2=1.3), ["--t-end", "2", "--l2", "1.3"]),
+    ("gali", X, Y, dict(t_end=2.0, k=3), ["--t-end", "2", "--k", "3"]),
+    ("gali", ("m2", 0.5, 2.0, 4), Y, dict(t_end=1.0, theta1=2.0), ["--t-end", "1", "--theta1", "2"]),
     (
         "poincare",
         ("theta1", -1.0, 1.0, 5),
@@ -175,6 +181,23 @@ def test_shapes_of_each_kind():
     with pytest.raises(ValueError, match="no initial angles"):
         dpend.map("final", x=x, y=y, t_end=0.2)
     assert dpend.map("poincare", x=x, y=y, energy=-5, crossings=7, t_end=1).values.shape == (3, 4, 7, 2)
+    for kind in ("megno", "fli", "sali", "gali"):
+        assert dpend.map(kind, x=x, y=y, theta2=0.3, t_end=0.2).values.shape == (3, 4)
+
+
+def test_indicator_shards_merge_to_the_whole_map(tmp_path):
+    """`dpend map megno --shard k/3` parts joined by `dpend merge` are the
+    whole map's file byte for byte, and dpend.map's array."""
+    x, y = ("theta1", -3.0, 3.0, 6), ("theta2", -3.0, 3.0, 7)
+    whole, _ = cli_map(tmp_path, "megno", x, y, "--t-end", "2", name="whole")
+    for k in (1, 2, 3):
+        cli_map(tmp_path, "megno", x, y, "--t-end", "2", "--shard", f"{k}/3", name=f"p{k}")
+    out = tmp_path / "joined.npy"
+    parts = [str(tmp_path / f"p{k}.npy") for k in (3, 1, 2)]
+    r = subprocess.run([str(dpend_bin()), "merge", *parts, "-o", str(out)], capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert out.read_bytes() == (tmp_path / "whole.npy").read_bytes()
+    assert same_bits(dpend.map("megno", x=x, y=y, t_end=2.0).values, whole)
 
 
 def test_a_pendulum_object_is_its_parameters(tmp_path):
@@ -273,6 +296,11 @@ BAD = [
     ("ftle", X, Y, dict(d0=float("nan")), ValueError, ["--d0"]),
     ("ftle", X, Y, dict(renorm=0), ValueError, ["--renorm"]),
     ("ftle", X, Y, dict(renorm=-4), ValueError, ["--renorm"]),
+    ("gali", X, Y, dict(k=5), ValueError, ["`k`", "2, 3 or 4"]),
+    ("gali", X, Y, dict(k=-1), ValueError, ["`k`"]),
+    ("megno", X, Y, dict(k=3), ValueError, ["--k", "gali"]),
+    ("megno", X, Y, dict(method="dopri5"), ValueError, ["rk4"]),
+    ("sali", X, Y, dict(renorm=0), ValueError, ["--renorm"]),
     ("flip", X, Y, dict(shard=(3, 2)), ValueError, ["`shard`", "K/N"]),
     ("flip", X, Y, dict(shard=(0, 2)), ValueError, ["`shard`"]),
     ("flip", X, Y, dict(shard=(1, 8)), ValueError, ["`shard`", "more shards than rows"]),

@@ -35,6 +35,14 @@ pub enum MapKind {
     Final,
     /// The integrator's work to T: accepted steps, rejected attempts, right-hand-side evaluations; shape (ny, nx, 3).
     Work,
+    /// Mean MEGNO ⟨Y⟩ at T (tangent flow on RK4 lanes): about 2 on a torus, 0 near a stable periodic orbit, growing like λ1 T / 2 where chaotic.
+    Megno,
+    /// Fast Lyapunov indicator sup ln |v| at T (the renormalisation instants; |v(0)| = 1): about ln T regular, λ1 T chaotic.
+    Fli,
+    /// SALI of two deviation vectors at T (floor 1e-16): away from 0 regular, falls like exp(−(λ1 − λ2) t) chaotic.
+    Sali,
+    /// GALI_k of k deviation vectors at T (--k 2, 3 or 4; floor 1e-16): regular constant (k = 2) or a power of 1/t, chaotic exponentially small.
+    Gali,
     /// Fixed-energy Poincaré map: seeds on the section (--x/--y: theta1 and omega1 on θ2 = 0) at --energy, the first --crossings crossings of each, shape (ny, nx, K, 2).
     Poincare,
 }
@@ -48,6 +56,22 @@ impl MapKind {
             MapKind::Final => "final",
             MapKind::Work => "work",
             MapKind::Poincare => "poincare",
+            MapKind::Megno => "megno",
+            MapKind::Fli => "fli",
+            MapKind::Sali => "sali",
+            MapKind::Gali => "gali",
+        }
+    }
+
+    /// The chaos indicator of this kind (`k` for GALI_k), if it is one.
+    fn indicator(self, k: usize) -> Option<dpend_ensemble::Indicator> {
+        use dpend_ensemble::Indicator;
+        match self {
+            MapKind::Megno => Some(Indicator::Megno),
+            MapKind::Fli => Some(Indicator::Fli),
+            MapKind::Sali => Some(Indicator::Sali),
+            MapKind::Gali => Some(Indicator::Gali(k)),
+            _ => None,
         }
     }
 }
@@ -83,7 +107,7 @@ pub fn map_command(cmd: &MapCommand) -> anyhow::Result<()> {
         (None, Some(a)) => map(a),
         // clap asks for KIND, --x, --y and --output without a subcommand.
         (None, None) => Err(UsageError(
-            "dpend map needs a KIND (flip, ftle, energy-error, final, work, poincare, or roa) and its flags"
+            "dpend map needs a KIND (flip, ftle, energy-error, final, work, megno, fli, sali, gali, poincare, or roa) and its flags"
                 .into(),
         )
         .into()),
@@ -114,9 +138,12 @@ pub struct MapArgs {
     /// Initial separation of the twin trajectory (ftle).
     #[arg(long, default_value_t = 1e-8)]
     pub d0: f64,
-    /// Steps between renormalisations of the twin (ftle; accepted steps of each pendulum with dopri5), >= 1.
+    /// Steps between renormalisations of the twin (ftle; accepted steps of each pendulum with dopri5) or of the deviation vectors (megno, fli, sali, gali), >= 1.
     #[arg(long, default_value_t = 10)]
     pub renorm: usize,
+    /// How many deviation vectors GALI_k spans, 2, 3 or 4 (gali) [default: 2].
+    #[arg(long, value_name = "K")]
+    pub k: Option<usize>,
     /// The energy of every seed, J (poincare; at least the lowest energy on the section, −(G1 + G2) for θ2 = 0).
     #[arg(long, allow_hyphen_values = true)]
     pub energy: Option<f64>,
@@ -494,6 +521,34 @@ fn poincare_quantity(
     })
 }
 
+/// The side file's `indicator`: the definition of the value and how it is
+/// computed (see `dpend_ensemble::tangent`).
+fn indicator_json(which: dpend_ensemble::Indicator, renorm: usize) -> Value {
+    use dpend_ensemble::{tangent, Indicator};
+    let (name, definition) = match which {
+        Indicator::Megno => ("MEGNO", "mean MEGNO <Y>(T) = ybar(T)/T, ytilde' = (v'.v / v.v) t, ybar' = 2 ytilde / t (Gozdziewski et al. 2001), integrated as two more RK4 components of the lane; about 2 on a torus, 0 near a stable periodic orbit, lambda1 T / 2 on a chaotic orbit"),
+        Indicator::Fli => ("FLI", "fast Lyapunov indicator: the largest ln |v| at the renormalisation instants up to T, |v(0)| = 1 (natural logarithm); about ln T regular, lambda1 T chaotic"),
+        Indicator::Sali => ("SALI", "SALI(T) = min(|u1 + u2|, |u1 - u2|) of the two unit deviation vectors at T, at least the floor; away from 0 regular, exp(-(lambda1 - lambda2) T) chaotic"),
+        Indicator::Gali(_) => ("GALI", "GALI_k(T): the volume sqrt(det(U^T U)) of the k unit deviation vectors at T (the product of the diagonal of their QR), at least the floor; constant (k = 2) or falling like T^(-2(k-2)) regular, exponentially small chaotic"),
+    };
+    let mut v = json!({
+        "name": name,
+        "definition": definition,
+        "vectors": which.vectors(),
+        "initial_vectors": format!("dpend_analysis::lyapunov::random_frame({}) (the first {} of the orthonormal set `dpend indicators --seed {}` uses)", tangent::SEED, which.vectors(), tangent::SEED),
+        "tangent_flow": "v' = J(y) v, J the analytic Jacobian of the canonical equations, applied as a Jacobian-vector product per lane; RK4 with the map's step, the state and vectors together",
+        "renorm_steps": renorm,
+        "renormalisation": "every renorm_steps steps and after the last, each vector divided by its own norm (not orthogonalised)",
+    });
+    if let Indicator::Gali(k) = which {
+        v["k"] = json!(k);
+    }
+    if matches!(which, Indicator::Sali | Indicator::Gali(_)) {
+        v["floor"] = json!(tangent::FLOOR);
+    }
+    v
+}
+
 /// What `dpend map` (and `dpend.map` in Python) is asked for: everything
 /// but where the results go. [`plan`] checks it.
 #[derive(Debug, Clone)]
@@ -508,8 +563,10 @@ pub struct MapRequest {
     pub shard: Option<String>,
     /// Initial separation of the twin trajectory (ftle).
     pub d0: f64,
-    /// Steps between renormalisations (ftle), >= 1.
+    /// Steps between renormalisations (ftle, megno, fli, sali, gali), >= 1.
     pub renorm: usize,
+    /// GALI_k's k (gali) [default: 2].
+    pub k: Option<usize>,
     /// The energy of every seed, J (poincare).
     pub energy: Option<f64>,
     /// Crossings recorded per orbit (poincare) [default: 200].
@@ -534,6 +591,7 @@ impl MapArgs {
             shard: self.shard.clone(),
             d0: self.d0,
             renorm: self.renorm,
+            k: self.k,
             energy: self.energy,
             crossings: self.crossings,
             section: self.section.clone(),
@@ -599,6 +657,22 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         }
     }
     let method = map_method(&args.solver)?;
+    let gali_k = args.k.unwrap_or(2);
+    if args.k.is_some() && args.kind != MapKind::Gali {
+        return usage("--k applies to `dpend map gali` only");
+    }
+    if args.kind == MapKind::Gali && !(2..=4).contains(&gali_k) {
+        return usage(format!(
+            "`k` = {gali_k}: GALI_k spans k = 2, 3 or 4 deviation vectors"
+        ));
+    }
+    let indicator = args.kind.indicator(gali_k);
+    if indicator.is_some() && !matches!(method, Method::Rk4 { .. }) {
+        return usage(format!(
+            "`dpend map {}` integrates the tangent flow with RK4 lanes only (--method rk4, --step H)",
+            args.kind.name()
+        ));
+    }
     if poincare && !matches!(method, Method::Rk4 { .. }) {
         return usage(
             "`dpend map poincare` integrates with RK4 lanes only (--method rk4, --step H): the crossings are located on RK4's Hermite interpolant",
@@ -651,6 +725,10 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         MapKind::Final => Quantity::FinalState,
         MapKind::Work => Quantity::Work,
         MapKind::Poincare => poincare_quantity(args, &base, &x, &y)?,
+        MapKind::Megno | MapKind::Fli | MapKind::Sali | MapKind::Gali => Quantity::Indicator {
+            which: args.kind.indicator(gali_k).unwrap_or(dpend_ensemble::Indicator::Megno),
+            renorm_steps: args.renorm,
+        },
     };
     let spec = MapSpec {
         x,
@@ -696,7 +774,7 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
     let mut meta = json!({
         "format": "dpend-map/1",
         "kind": args.kind.name(),
-        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s", MapKind::Work => "accepted steps, rejected attempts, evaluations", MapKind::Poincare => "" },
+        "unit": match args.kind { MapKind::Flip => "s", MapKind::Ftle => "1/s", MapKind::EnergyError => "1", MapKind::Final => "rad, rad, kg m^2/s, kg m^2/s", MapKind::Work => "accepted steps, rejected attempts, evaluations", MapKind::Poincare => "", MapKind::Megno | MapKind::Sali | MapKind::Gali => "1", MapKind::Fli => "1 (natural logarithm)" },
         "shape": shape,
         "full_shape": full_shape,
         "rows": [rows.start, rows.end],
@@ -747,6 +825,13 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
             o.remove("ftle");
         }
     }
+    if let Some(which) = indicator {
+        meta["indicator"] = indicator_json(which, args.renorm);
+        if let Some(o) = meta.as_object_mut() {
+            o.remove("flip");
+            o.remove("ftle");
+        }
+    }
     if let Some(v) = rig_not_used(lay.rig()) {
         meta["rig_not_used"] = v;
     }
@@ -772,7 +857,13 @@ impl MapPlan {
     pub fn work(&self) -> Result<(f64, f64), UsageError> {
         let t_end = self.spec.options.t_end;
         let (steps, rate) = match self.spec.options.method {
-            Method::Rk4 { dt } => (t_end / dt, RK4_RATE),
+            Method::Rk4 { dt } => match self.spec.quantity {
+                // The tangent lanes: about (1 + vectors) right-hand sides' work a step.
+                Quantity::Indicator { which, .. } => {
+                    (t_end / dt, RK4_RATE / (1 + which.vectors()) as f64)
+                }
+                _ => (t_end / dt, RK4_RATE),
+            },
             Method::Gl4 { dt } => (t_end / dt, GL4_RATE),
             Method::Dopri5 { rtol, atol } => {
                 (pilot_steps(&self.spec, rtol, atol, t_end)?, DOPRI5_RATE)
@@ -959,7 +1050,30 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         let unit = match args.kind {
             MapKind::Flip => "flip time (s)",
             MapKind::Ftle => "finite-time Lyapunov exponent (1/s)",
+            MapKind::Megno => "mean MEGNO ⟨Y⟩ (2: regular)",
+            MapKind::Fli => "fast Lyapunov indicator ln |v|",
+            MapKind::Sali => "SALI (log scale)",
+            MapKind::Gali => "GALI_k (log scale)",
             _ => "relative energy error",
+        };
+        // MEGNO: a linear scale clipped to [0, MEGNO_TOP] (regular orbits
+        // near 2, chaotic ones far above: without the clip a few cells of
+        // ⟨Y⟩ ≈ 400 would make the whole regular range one colour).
+        let clipped = args.kind == MapKind::Megno && values.iter().any(|v| *v > MEGNO_TOP);
+        let values = if args.kind == MapKind::Megno {
+            values.into_iter().map(|v| v.clamp(0.0, MEGNO_TOP)).collect()
+        } else {
+            values
+        };
+        let title_kind = match (args.kind, spec.quantity) {
+            (
+                MapKind::Gali,
+                Quantity::Indicator {
+                    which: dpend_ensemble::Indicator::Gali(k),
+                    ..
+                },
+            ) => format!("gali (k = {k})"),
+            _ => args.kind.name().to_string(),
         };
         // Axis labels as the plots write them: θ1 (rad), g (m/s²).
         let label = |a: &Axis| {
@@ -980,13 +1094,19 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
             y: (label(&y), ry(rows.start), ry(rows.end - 1)),
             quantity: unit.to_string(),
             // Energy errors span many decades: Auto draws them on a log scale.
-            scale: dpend_plot::ColorScale::Auto,
+            scale: match args.kind {
+                MapKind::Sali | MapKind::Gali => dpend_plot::ColorScale::Log,
+                MapKind::Megno => dpend_plot::ColorScale::Linear,
+                _ => dpend_plot::ColorScale::Auto,
+            },
             // A flip map holds t_end where no arm flipped.
-            top_label: (args.kind == MapKind::Flip)
-                .then(|| format!("no flip within T = {t_end} s")),
+            top_label: match args.kind {
+                MapKind::Flip => Some(format!("no flip within T = {t_end} s")),
+                MapKind::Megno if clipped => Some(format!("⟨Y⟩ ≥ {MEGNO_TOP}: chaotic")),
+                _ => None,
+            },
             title: format!(
-                "dpend map {}: {} × {}, t_end = {t_end} s",
-                args.kind.name(),
+                "dpend map {title_kind}: {} × {}, t_end = {t_end} s",
                 x.n,
                 rows.len()
             ),
@@ -1012,6 +1132,10 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// The top of the MEGNO picture's colour scale (values above it take the
+/// top colour, labelled chaotic).
+const MEGNO_TOP: f64 = 8.0;
 
 /// The values of the NPY file just written at `path` (read back for the
 /// picture: computing stayed bounded by the band).

@@ -33,9 +33,13 @@ pub const MAX_SIDE_LEN: u64 = 1 << 20;
 
 /// The map kinds and the trailing dimensions of one grid point's values
 /// (`None`: the crossings, from the side file, then 2).
-const KINDS: [(&str, Option<&[usize]>); 6] = [
+const KINDS: [(&str, Option<&[usize]>); 10] = [
     ("flip", Some(&[])),
     ("ftle", Some(&[])),
+    ("megno", Some(&[])),
+    ("fli", Some(&[])),
+    ("sali", Some(&[])),
+    ("gali", Some(&[])),
     ("energy-error", Some(&[])),
     ("final", Some(&[4])),
     ("work", Some(&[3])),

@@ -868,3 +868,93 @@ fn a_failed_picture_writes_nothing() {
     assert_eq!(std::fs::read(d.join("pc.npy")).unwrap(), npy);
     assert_eq!(std::fs::read(d.join("pc.json")).unwrap(), json);
 }
+
+/// `dpend map megno|fli|sali|gali`: each cell bit for bit the single-orbit
+/// reference `dpend_ensemble::tangent::orbit` of its start, the side file's
+/// definition and parameters, shards merged byte for byte, a picture, and
+/// the refusals (exit 2, nothing written).
+#[test]
+fn indicator_maps() {
+    use dpend_ensemble::tangent;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let p = dpend::models::Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap();
+    let axes = ["--x", "theta1=-3:3:5", "--y", "theta2=-2:2:3", "--t-end", "1.505"];
+    for (kind, extra, field) in [
+        ("megno", vec![], 0usize),
+        ("fli", vec!["--renorm", "7"], 1),
+        ("sali", vec![], 2),
+        ("gali", vec!["--k", "3"], 4),
+        ("gali", vec![], 3),
+    ] {
+        let mut args = axes.to_vec();
+        args.extend(extra.iter().copied());
+        map_cmd(d, kind, &args, "ind.npy");
+        let v = values(&d.join("ind.npy"));
+        let side: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("ind.json")).unwrap()).unwrap();
+        assert_eq!(side["kind"], kind);
+        let renorm = if kind == "fli" { 7 } else { 10 };
+        assert_eq!(side["indicator"]["renorm_steps"], renorm);
+        assert!(side.get("ftle").is_none() && side.get("flip").is_none());
+        for r in 0..3 {
+            for c in 0..5 {
+                let y0 = [-3.0 + 1.5 * c as f64, -2.0 + 2.0 * r as f64, 0.0, 0.0];
+                let o = tangent::orbit(&p, y0, 0.01, 1.505, renorm);
+                let want = [o.mean_megno, o.fli, o.sali, o.gali[0], o.gali[1]][field];
+                assert_eq!(v[r * 5 + c].to_bits(), want.to_bits(), "{kind} ({r}, {c})");
+            }
+        }
+    }
+    // Shards merge to the single run byte for byte.
+    let ax = ["--x", "theta1=-3:3:6", "--y", "theta2=-3:3:5", "--t-end", "1"];
+    map_cmd(d, "sali", &ax, "whole.npy");
+    let mut parts = vec![];
+    for k in 1..=3 {
+        let mut a = ax.to_vec();
+        let s = format!("{k}/3");
+        a.extend(["--shard", s.as_str()]);
+        map_cmd(d, "sali", &a, &format!("part{k}.npy"));
+        parts.push(d.join(format!("part{k}.npy")));
+    }
+    dpend()
+        .arg("merge")
+        .args(&parts)
+        .arg("-o")
+        .arg(d.join("joined.npy"))
+        .assert()
+        .success();
+    assert_eq!(
+        std::fs::read(d.join("joined.npy")).unwrap(),
+        std::fs::read(d.join("whole.npy")).unwrap()
+    );
+    // A picture on a log scale (SALI) and MEGNO clipped to [0, 8].
+    for kind in ["sali", "megno"] {
+        let png = d.join(format!("{kind}.png"));
+        let mut a = vec!["map", kind, "--x", "theta1=-3:3:24", "--y", "theta2=-3:3:20"];
+        a.extend(["--t-end", "5", "--quiet", "--png", png.to_str().unwrap(), "-o"]);
+        dpend().args(&a).arg(d.join("pic.npy")).assert().success();
+        let (size, colours) = png_size_and_colours(&png);
+        assert_eq!(size, (760, 640));
+        assert!(colours > 30, "{kind}: {colours} colours");
+    }
+    // Refusals name the flag; nothing is written.
+    let bad = d.join("bad.npy");
+    let b = bad.to_str().unwrap();
+    for (args, words) in [
+        (vec!["gali", "--k", "5"], vec!["`k` = 5", "2, 3 or 4"]),
+        (vec!["megno", "--k", "2"], vec!["--k", "gali"]),
+        (vec!["sali", "--method", "dopri5"], vec!["rk4"]),
+        (vec!["fli", "--method", "gauss4"], vec!["rk4"]),
+        (vec!["megno", "--renorm", "0"], vec!["--renorm"]),
+    ] {
+        let mut a = vec!["map"];
+        a.extend(args.iter().copied());
+        a.extend(["--x", "theta1=-1:1:3", "--y", "theta2=-1:1:3", "-o", b]);
+        let err = usage_error(&a);
+        for w in words {
+            assert!(err.contains(w), "{args:?}: {w:?} not in {err}");
+        }
+        assert!(!bad.exists() && !d.join("bad.json").exists());
+    }
+}

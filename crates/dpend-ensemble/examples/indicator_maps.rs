@@ -7,6 +7,9 @@
 //! RAYON_NUM_THREADS=1 target/release/examples/indicator_maps 512 50 1   # N, T, repeats
 //! ```
 //!
+//! `indicator_maps converge 64` measures how short a run gives the FTLE
+//! map's chaotic/regular mask at T = 200 (docs/indicators.md, "Maps").
+//!
 //! Prints the CPU time of each map (the process's user + system time is
 //! what one thread spends; wall time is printed too) and MEGNO / FTLE.
 
@@ -23,8 +26,64 @@ fn cpu_seconds() -> f64 {
     (tick(11) + tick(12)) / 100.0
 }
 
+/// How short a run gives the chaotic/regular mask of the FTLE map at
+/// T = 200: the masks MEGNO > 4, SALI < 1e-8 and FTLE > 0.3 at shorter T
+/// against FTLE(200) > 0.3, on an N × N grid.
+fn converge(n: usize) -> Result<(), Box<dyn std::error::Error>> {
+    let p = Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81)?;
+    let member = |i: usize| {
+        let (r, c) = (i / n, i % n);
+        let v = |k: usize| -PI + 2.0 * PI * k as f64 / (n - 1).max(1) as f64;
+        Member {
+            pendulum: p,
+            y0: [v(c), v(r), 0.0, 0.0],
+        }
+    };
+    let ftle = Quantity::Ftle { d0: 1e-8, renorm_steps: 10 };
+    let map = |q: &Quantity, t: f64| {
+        let mut out = vec![0.0; n * n];
+        let w = Instant::now();
+        run(q, n * n, member, &Options::rk4(0.01, t), &mut out);
+        (out, w.elapsed().as_secs_f64())
+    };
+    let (reference, tr) = map(&ftle, 200.0);
+    let count = |m: &[bool]| m.iter().filter(|c| **c).count() as f64 / (n * n) as f64;
+    let agree = |m: &[bool], r: &[bool]| {
+        m.iter().zip(r).filter(|(a, b)| a == b).count() as f64 / (n * n) as f64
+    };
+    for thr in [0.1, 0.2, 0.3] {
+        let chaotic: Vec<bool> = reference.iter().map(|v| *v > thr).collect();
+        println!(
+            "{n}x{n}, FTLE(T = 200) > {thr}: {:.1} % chaotic ({tr:.1} s); agreement with it:",
+            100.0 * count(&chaotic)
+        );
+        println!("T      MEGNO>3    MEGNO>4    SALI<1e-8  FTLE(T)>{thr}");
+        for t in [5.0, 10.0, 20.0, 30.0, 50.0, 100.0] {
+            let ind = |which| Quantity::Indicator { which, renorm_steps: 10 };
+            let (m, _) = map(&ind(Indicator::Megno), t);
+            let (s, _) = map(&ind(Indicator::Sali), t);
+            let (f, _) = map(&ftle, t);
+            let m3: Vec<bool> = m.iter().map(|v| *v > 3.0).collect();
+            let m4: Vec<bool> = m.iter().map(|v| *v > 4.0).collect();
+            let sm: Vec<bool> = s.iter().map(|v| *v < 1e-8).collect();
+            let fm: Vec<bool> = f.iter().map(|v| *v > thr).collect();
+            println!(
+                "{t:<6} {:7.2} %  {:7.2} %  {:7.2} %  {:7.2} %",
+                100.0 * agree(&m3, &chaotic),
+                100.0 * agree(&m4, &chaotic),
+                100.0 * agree(&sm, &chaotic),
+                100.0 * agree(&fm, &chaotic)
+            );
+        }
+    }
+    Ok(())
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let a: Vec<String> = std::env::args().collect();
+    if a.get(1).is_some_and(|s| s == "converge") {
+        return converge(a.get(2).map_or(Ok(64), |s| s.parse())?);
+    }
     let n: usize = a.get(1).map_or(Ok(512), |s| s.parse())?;
     let t_end: f64 = a.get(2).map_or(Ok(50.0), |s| s.parse())?;
     let reps: usize = a.get(3).map_or(Ok(1), |s| s.parse())?;

@@ -298,7 +298,8 @@ fn the_difference_from_dop853_is_rk4s_error() {
     }
 }
 
-/// The MEGNO map and the FTLE map of the same 64 × 64 grid (θ1, θ2 over
+/// The MEGNO map and the FTLE map of the same 64 × 64 grid (32 × 32 in a
+/// debug build, a hundred times slower; θ1, θ2 over
 /// [−π, π], from rest, T = 50) agree on which starts are chaotic: the
 /// Spearman rank correlation of the two maps, and the agreement of the
 /// masks ⟨Y⟩ > 4 and FTLE > 0.3 s⁻¹ (λ1 ≈ 2⟨Y⟩/T: 4 ↔ 0.16 s⁻¹, between
@@ -306,7 +307,7 @@ fn the_difference_from_dop853_is_rk4s_error() {
 #[test]
 fn megno_and_ftle_maps_agree_on_chaos() {
     let p = unit();
-    let n = 64;
+    let n = if cfg!(debug_assertions) { 32 } else { 64 };
     let member = |i: usize| {
         let v = |k: usize| -PI + 2.0 * PI * k as f64 / (n - 1) as f64;
         Member {

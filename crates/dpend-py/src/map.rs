@@ -24,7 +24,7 @@ use pyo3::types::{PyDict, PyList, PyTuple};
 use std::io::Write;
 
 /// The kinds by name (`energy_error` accepted for `energy-error`).
-const KINDS: &str = "flip, ftle, energy-error, final, work, poincare";
+const KINDS: &str = "flip, ftle, energy-error, final, work, megno, fli, sali, gali, poincare";
 
 fn kind(name: &str) -> PyResult<MapKind> {
     Ok(match name {
@@ -34,6 +34,10 @@ fn kind(name: &str) -> PyResult<MapKind> {
         "final" => MapKind::Final,
         "work" => MapKind::Work,
         "poincare" => MapKind::Poincare,
+        "megno" => MapKind::Megno,
+        "fli" => MapKind::Fli,
+        "sali" => MapKind::Sali,
+        "gali" => MapKind::Gali,
         _ => {
             return Err(value_error(format!(
                 "unknown map `kind` {name:?} (one of: {KINDS})"
@@ -311,6 +315,7 @@ fn coordinates<'py>(
     t_end = None,
     d0 = 1e-8,
     renorm = 10,
+    k = None,
     energy = None,
     crossings = None,
     section = None,
@@ -351,6 +356,7 @@ pub fn map<'py>(
     t_end: Option<f64>,
     d0: f64,
     renorm: i64,
+    k: Option<i64>,
     energy: Option<f64>,
     crossings: Option<i64>,
     section: Option<&Bound<'py, PyAny>>,
@@ -425,6 +431,8 @@ pub fn map<'py>(
         shard: shard.map(shard_arg).transpose()?,
         d0,
         renorm,
+        // Out of range (negative) is the CLI's "`k` = ...: k = 2, 3 or 4".
+        k: k.map(|k| usize::try_from(k).unwrap_or(0)),
         energy,
         crossings: count("crossings", crossings)?,
         section: section.map(section_arg).transpose()?,
