@@ -726,7 +726,10 @@ pub fn plan(args: &MapRequest) -> Result<MapPlan, UsageError> {
         MapKind::Work => Quantity::Work,
         MapKind::Poincare => poincare_quantity(args, &base, &x, &y)?,
         MapKind::Megno | MapKind::Fli | MapKind::Sali | MapKind::Gali => Quantity::Indicator {
-            which: args.kind.indicator(gali_k).unwrap_or(dpend_ensemble::Indicator::Megno),
+            which: args
+                .kind
+                .indicator(gali_k)
+                .unwrap_or(dpend_ensemble::Indicator::Megno),
             renorm_steps: args.renorm,
         },
     };
@@ -1061,7 +1064,10 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
         // ⟨Y⟩ ≈ 400 would make the whole regular range one colour).
         let clipped = args.kind == MapKind::Megno && values.iter().any(|v| *v > MEGNO_TOP);
         let values = if args.kind == MapKind::Megno {
-            values.into_iter().map(|v| v.clamp(0.0, MEGNO_TOP)).collect()
+            values
+                .into_iter()
+                .map(|v| v.clamp(0.0, MEGNO_TOP))
+                .collect()
         } else {
             values
         };

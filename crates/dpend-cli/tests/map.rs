@@ -879,7 +879,14 @@ fn indicator_maps() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let p = dpend::models::Pendulum::point_masses(1.0, 1.0, 1.0, 1.0, 9.81).unwrap();
-    let axes = ["--x", "theta1=-3:3:5", "--y", "theta2=-2:2:3", "--t-end", "1.505"];
+    let axes = [
+        "--x",
+        "theta1=-3:3:5",
+        "--y",
+        "theta2=-2:2:3",
+        "--t-end",
+        "1.505",
+    ];
     for (kind, extra, field) in [
         ("megno", vec![], 0usize),
         ("fli", vec!["--renorm", "7"], 1),
@@ -907,7 +914,14 @@ fn indicator_maps() {
         }
     }
     // Shards merge to the single run byte for byte.
-    let ax = ["--x", "theta1=-3:3:6", "--y", "theta2=-3:3:5", "--t-end", "1"];
+    let ax = [
+        "--x",
+        "theta1=-3:3:6",
+        "--y",
+        "theta2=-3:3:5",
+        "--t-end",
+        "1",
+    ];
     map_cmd(d, "sali", &ax, "whole.npy");
     let mut parts = vec![];
     for k in 1..=3 {
@@ -931,8 +945,22 @@ fn indicator_maps() {
     // A picture on a log scale (SALI) and MEGNO clipped to [0, 8].
     for kind in ["sali", "megno"] {
         let png = d.join(format!("{kind}.png"));
-        let mut a = vec!["map", kind, "--x", "theta1=-3:3:24", "--y", "theta2=-3:3:20"];
-        a.extend(["--t-end", "5", "--quiet", "--png", png.to_str().unwrap(), "-o"]);
+        let mut a = vec![
+            "map",
+            kind,
+            "--x",
+            "theta1=-3:3:24",
+            "--y",
+            "theta2=-3:3:20",
+        ];
+        a.extend([
+            "--t-end",
+            "5",
+            "--quiet",
+            "--png",
+            png.to_str().unwrap(),
+            "-o",
+        ]);
         dpend().args(&a).arg(d.join("pic.npy")).assert().success();
         let (size, colours) = png_size_and_colours(&png);
         assert_eq!(size, (760, 640));

@@ -21,8 +21,17 @@ use std::time::Instant;
 fn cpu_seconds() -> f64 {
     // /proc/self/stat: utime and stime in clock ticks (100 Hz on Linux).
     let s = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
-    let f: Vec<&str> = s.rsplit(')').next().unwrap_or("").split_whitespace().collect();
-    let tick = |i: usize| f.get(i).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let f: Vec<&str> = s
+        .rsplit(')')
+        .next()
+        .unwrap_or("")
+        .split_whitespace()
+        .collect();
+    let tick = |i: usize| {
+        f.get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
     (tick(11) + tick(12)) / 100.0
 }
 
@@ -39,7 +48,10 @@ fn converge(n: usize) -> Result<(), Box<dyn std::error::Error>> {
             y0: [v(c), v(r), 0.0, 0.0],
         }
     };
-    let ftle = Quantity::Ftle { d0: 1e-8, renorm_steps: 10 };
+    let ftle = Quantity::Ftle {
+        d0: 1e-8,
+        renorm_steps: 10,
+    };
     let map = |q: &Quantity, t: f64| {
         let mut out = vec![0.0; n * n];
         let w = Instant::now();
@@ -59,7 +71,10 @@ fn converge(n: usize) -> Result<(), Box<dyn std::error::Error>> {
         );
         println!("T      MEGNO>3    MEGNO>4    SALI<1e-8  FTLE(T)>{thr}");
         for t in [5.0, 10.0, 20.0, 30.0, 50.0, 100.0] {
-            let ind = |which| Quantity::Indicator { which, renorm_steps: 10 };
+            let ind = |which| Quantity::Indicator {
+                which,
+                renorm_steps: 10,
+            };
             let (m, _) = map(&ind(Indicator::Megno), t);
             let (s, _) = map(&ind(Indicator::Sali), t);
             let (f, _) = map(&ftle, t);
@@ -99,12 +114,36 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     };
     let opts = Options::rk4(0.01, t_end);
     let mut kinds = vec![
-        ("ftle", Quantity::Ftle { d0: 1e-8, renorm_steps: 10 }),
-        ("megno", Quantity::Indicator { which: Indicator::Megno, renorm_steps: 10 }),
+        (
+            "ftle",
+            Quantity::Ftle {
+                d0: 1e-8,
+                renorm_steps: 10,
+            },
+        ),
+        (
+            "megno",
+            Quantity::Indicator {
+                which: Indicator::Megno,
+                renorm_steps: 10,
+            },
+        ),
     ];
     if extra {
-        kinds.push(("sali", Quantity::Indicator { which: Indicator::Sali, renorm_steps: 10 }));
-        kinds.push(("gali4", Quantity::Indicator { which: Indicator::Gali(4), renorm_steps: 10 }));
+        kinds.push((
+            "sali",
+            Quantity::Indicator {
+                which: Indicator::Sali,
+                renorm_steps: 10,
+            },
+        ));
+        kinds.push((
+            "gali4",
+            Quantity::Indicator {
+                which: Indicator::Gali(4),
+                renorm_steps: 10,
+            },
+        ));
     }
     println!(
         "{n}x{n} starts from rest, T = {t_end}, dt = 0.01, {} threads",

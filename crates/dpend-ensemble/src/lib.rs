@@ -58,8 +58,8 @@ pub mod lanes;
 pub mod map;
 pub mod tangent;
 
-pub use tangent::Indicator;
 pub use engine::{run, run_tile, Member, Method, Options, Quantity, TILE};
 pub use map::{
     section_min_energy, seed_params, shard_rows, with_param, Axis, MapSpec, Param, MAX_CROSSINGS,
 };
+pub use tangent::Indicator;

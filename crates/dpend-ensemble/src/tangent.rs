@@ -145,7 +145,12 @@ pub fn jvp_one(co: &[f64; 7], aux: &Aux, y: &[f64; 4], a: &[f64; 4]) -> [f64; 4]
     let dw1 = (madd(kap, y[3], madd(j2, a[2], -(m12 * a[3]))) - w1 * ddet) * inv;
     let dw2 = (madd(kap, y[2], madd(j1, a[3], -(m12 * a[2]))) - w2 * ddet) * inv;
     let dt3 = madd(kc * dd, ww, ks * madd(dw1, w2, w1 * dw2));
-    [dw1, dw2, madd(-g1, c1 * a[0], -dt3), madd(-g2, c2 * a[1], dt3)]
+    [
+        dw1,
+        dw2,
+        madd(-g1, c1 * a[0], -dt3),
+        madd(-g2, c2 * a[1], dt3),
+    ]
 }
 
 /// [`state_one`] and [`jvp_one`] for each of `v`: `(f(y), [J v])`.
@@ -169,7 +174,11 @@ pub fn tangent_rhs_one<const COUPLED: bool, const NV: usize>(
 #[inline(always)]
 fn megno_rhs_one(v: &[f64; 4], dv: &[f64; 4], yt: f64, s: f64, tos: f64) -> (f64, f64) {
     let vv = madd(v[0], v[0], madd(v[1], v[1], madd(v[2], v[2], v[3] * v[3])));
-    let dvv = madd(dv[0], v[0], madd(dv[1], v[1], madd(dv[2], v[2], dv[3] * v[3])));
+    let dvv = madd(
+        dv[0],
+        v[0],
+        madd(dv[1], v[1], madd(dv[2], v[2], dv[3] * v[3])),
+    );
     (dvv / vv * s, yt * tos)
 }
 
@@ -239,17 +248,20 @@ fn axpy_one<const NV: usize>(e: &One<NV>, a: f64, k: &One<NV>) -> One<NV> {
 
 /// The RK4 combination for one pendulum (`dpend_ode::rk4::increment`).
 #[inline(always)]
-fn combine_one<const NV: usize>(
-    e: &One<NV>,
-    k: [&One<NV>; 4],
-    h6: f64,
-) -> One<NV> {
+fn combine_one<const NV: usize>(e: &One<NV>, k: [&One<NV>; 4], h6: f64) -> One<NV> {
     let inc = dpend_ode::rk4::increment;
     let mut o = *e;
     for j in 0..4 {
         o.y[j] = inc(e.y[j], k[0].y[j], k[1].y[j], k[2].y[j], k[3].y[j], h6);
         for q in 0..NV {
-            o.v[q][j] = inc(e.v[q][j], k[0].v[q][j], k[1].v[q][j], k[2].v[q][j], k[3].v[q][j], h6);
+            o.v[q][j] = inc(
+                e.v[q][j],
+                k[0].v[q][j],
+                k[1].v[q][j],
+                k[2].v[q][j],
+                k[3].v[q][j],
+                h6,
+            );
         }
     }
     for j in 0..2 {
@@ -269,7 +281,12 @@ fn trig_full(y: &[f64; 4]) -> Trig {
 /// One RK4 step of size `hs` from `t` of one pendulum (full scalar trig):
 /// the single-orbit path, and the lanes' fallback for huge angles.
 #[inline(always)]
-fn step_one<const C: bool, const NV: usize>(co: &[f64; 7], e: &One<NV>, t: f64, hs: f64) -> One<NV> {
+fn step_one<const C: bool, const NV: usize>(
+    co: &[f64; 7],
+    e: &One<NV>,
+    t: f64,
+    hs: f64,
+) -> One<NV> {
     let half = hs * 0.5;
     let (sm, se) = (t + half, t + hs);
     let (tm, te) = (two_over(sm), two_over(se));
@@ -334,7 +351,13 @@ fn steps(dt: f64, t_end: f64) -> impl Iterator<Item = (f64, f64, bool)> {
 /// size `dt` to `t_end`, renormalising every `renorm_steps` steps, that the
 /// lanes take: the single-orbit reference of the map kinds (a lane's value
 /// is bit for bit the matching field).
-pub fn orbit(p: &Pendulum, y0: [f64; 4], dt: f64, t_end: f64, renorm_steps: usize) -> OrbitIndicators {
+pub fn orbit(
+    p: &Pendulum,
+    y0: [f64; 4],
+    dt: f64,
+    t_end: f64,
+    renorm_steps: usize,
+) -> OrbitIndicators {
     let co = coefficients(p);
     let frame = dpend_analysis::lyapunov::random_frame(SEED);
     let mut e = One::<4> {
@@ -429,7 +452,9 @@ fn chunk_rhs<const C: bool, const NV: usize>(
     let (s2, c2) = lanes::sin_cos(&e.y[1]);
     let mut aux = [[0.0; LANES]; 9];
     for i in 0..LANES {
-        let c = [co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i]];
+        let c = [
+            co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i],
+        ];
         let y = [e.y[0][i], e.y[1][i], e.y[2][i], e.y[3][i]];
         let (f, a) = state_one::<C>(&c, &[s1[i], c1[i], s2[i], c2[i]], &y);
         for j in 0..4 {
@@ -442,7 +467,9 @@ fn chunk_rhs<const C: bool, const NV: usize>(
     for q in 0..NV {
         let (w, o) = (&e.v[q], &mut out.v[q]);
         for i in 0..LANES {
-            let c = [co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i]];
+            let c = [
+                co[0][i], co[1][i], co[2][i], co[3][i], co[4][i], co[5][i], co[6][i],
+            ];
             let a = [
                 aux[0][i], aux[1][i], aux[2][i], aux[3][i], aux[4][i], aux[5][i], aux[6][i],
                 aux[7][i], aux[8][i],
@@ -529,7 +556,9 @@ fn chunk_step<const C: bool, const NV: usize>(
     let inc = dpend_ode::rk4::increment;
     for j in 0..4 {
         for i in 0..LANES {
-            e.y[j][i] = inc(e.y[j][i], k1.y[j][i], k2.y[j][i], k3.y[j][i], k4.y[j][i], h6);
+            e.y[j][i] = inc(
+                e.y[j][i], k1.y[j][i], k2.y[j][i], k3.y[j][i], k4.y[j][i], h6,
+            );
         }
     }
     for q in 0..NV {
@@ -542,7 +571,9 @@ fn chunk_step<const C: bool, const NV: usize>(
     }
     for j in 0..2 {
         for i in 0..LANES {
-            e.m[j][i] = inc(e.m[j][i], k1.m[j][i], k2.m[j][i], k3.m[j][i], k4.m[j][i], h6);
+            e.m[j][i] = inc(
+                e.m[j][i], k1.m[j][i], k2.m[j][i], k3.m[j][i], k4.m[j][i], h6,
+            );
         }
     }
 }

@@ -67,7 +67,8 @@ fn jvp_is_the_analytic_jacobian_times_v() {
         let [j1, j2, k, g1, g2] = p.coefficients();
         let co = [j1, j2, k, g1, g2, p.det0(), p.coupling()];
         for _ in 0..2000 {
-            let y: [f64; 4] = std::array::from_fn(|j| (rng(&mut st) - 0.5) * [8.0, 8.0, 6.0, 6.0][j]);
+            let y: [f64; 4] =
+                std::array::from_fn(|j| (rng(&mut st) - 0.5) * [8.0, 8.0, 6.0, 6.0][j]);
             let v: [f64; 4] = std::array::from_fn(|_| rng(&mut st) - 0.5);
             let (s1, c1) = y[0].sin_cos();
             let (s2, c2) = y[1].sin_cos();
@@ -149,7 +150,13 @@ fn lanes_equal_the_single_orbit_reference_bit_for_bit() {
             .collect();
         for which in KINDS {
             let mut out = vec![0.0; members.len()];
-            run(&q(which, every), members.len(), |i| members[i], &opts, &mut out);
+            run(
+                &q(which, every),
+                members.len(),
+                |i| members[i],
+                &opts,
+                &mut out,
+            );
             for (i, r) in refs.iter().enumerate() {
                 assert_eq!(
                     out[i].to_bits(),
@@ -218,8 +225,16 @@ fn megno_regular_and_chaotic() {
     // The RK4 orbit (dt = 0.01) is another stretch of the chaotic sea than
     // the spectrum's DOP853 orbit: its own exponent (the FTLE lanes' on the
     // same orbit, 1.549 to 500 s) is the one to meet; λ1 to within 0.2.
-    assert!((rate / ftle[2] - 1.0).abs() < 0.05, "2<Y>/T = {rate}, FTLE {}", ftle[2]);
-    assert!((fli[2] / t_end / ftle[2] - 1.0).abs() < 0.01, "FLI/T = {}", fli[2] / t_end);
+    assert!(
+        (rate / ftle[2] - 1.0).abs() < 0.05,
+        "2<Y>/T = {rate}, FTLE {}",
+        ftle[2]
+    );
+    assert!(
+        (fli[2] / t_end / ftle[2] - 1.0).abs() < 0.01,
+        "FLI/T = {}",
+        fli[2] / t_end
+    );
     assert!((rate - 1.383).abs() < 0.2, "2<Y>/T = {rate}");
     assert!(sali[0] > 1e-3 && sali[1] > 1e-3, "{sali:?}");
     assert_eq!(sali[2], FLOOR);
@@ -260,7 +275,10 @@ fn lanes_agree_with_the_dop853_indicators() {
             ("gali4", r.gali[2], d.gali[2]),
         ];
         for (name, a, b) in pairs {
-            eprintln!("{y0:?} T={t_end} {name}: rk4 {a:.10e} dop853 {b:.10e} rel {:.1e}", rel(a, b));
+            eprintln!(
+                "{y0:?} T={t_end} {name}: rk4 {a:.10e} dop853 {b:.10e} rel {:.1e}",
+                rel(a, b)
+            );
             let bound = if name == "mean_megno" { tol_megno } else { tol };
             assert!(rel(a, b) < bound, "{y0:?} {name}: {a} vs {b}");
         }
@@ -293,7 +311,12 @@ fn the_difference_from_dop853_is_rk4s_error() {
     };
     let (e1, e2) = (err(0.01, 10), err(0.005, 20));
     for i in 0..4 {
-        eprintln!("quantity {i}: dt 0.01 {:.3e}, dt 0.005 {:.3e}, ratio {:.1}", e1[i], e2[i], e1[i] / e2[i]);
+        eprintln!(
+            "quantity {i}: dt 0.01 {:.3e}, dt 0.005 {:.3e}, ratio {:.1}",
+            e1[i],
+            e2[i],
+            e1[i] / e2[i]
+        );
         assert!(e1[i] / e2[i] > 8.0, "{i}: {} -> {}", e1[i], e2[i]);
     }
 }
@@ -332,7 +355,9 @@ fn megno_and_ftle_maps_agree_on_chaos() {
         / (n * n) as f64;
     let chaotic = megno.iter().filter(|m| **m > 4.0).count() as f64 / (n * n) as f64;
     let rho = spearman(&megno, &ftle);
-    eprintln!("mask agreement {agree:.4}, chaotic fraction (MEGNO) {chaotic:.3}, Spearman {rho:.4}");
+    eprintln!(
+        "mask agreement {agree:.4}, chaotic fraction (MEGNO) {chaotic:.3}, Spearman {rho:.4}"
+    );
     assert!(agree > 0.95, "{agree}");
     assert!(rho > 0.9, "{rho}");
     assert!(chaotic > 0.2 && chaotic < 0.9, "{chaotic}");
@@ -393,9 +418,15 @@ fn refusals() {
         .validate()
         .unwrap_err();
     assert!(e.to_string().contains("method"), "{e}");
-    let e = spec(q(Indicator::Megno, 0), Options::rk4(0.01, 1.0)).validate().unwrap_err();
+    let e = spec(q(Indicator::Megno, 0), Options::rk4(0.01, 1.0))
+        .validate()
+        .unwrap_err();
     assert!(e.to_string().contains("renorm"), "{e}");
-    let e = spec(q(Indicator::Gali(5), 10), Options::rk4(0.01, 1.0)).validate().unwrap_err();
+    let e = spec(q(Indicator::Gali(5), 10), Options::rk4(0.01, 1.0))
+        .validate()
+        .unwrap_err();
     assert!(e.to_string().contains('k'), "{e}");
-    spec(q(Indicator::Gali(3), 10), Options::rk4(0.01, 1.0)).validate().unwrap();
+    spec(q(Indicator::Gali(3), 10), Options::rk4(0.01, 1.0))
+        .validate()
+        .unwrap();
 }
