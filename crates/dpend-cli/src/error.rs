@@ -15,6 +15,15 @@ pub fn usage<T>(msg: impl Into<String>) -> Result<T, UsageError> {
 /// not bound by it; a request above it is refused before any work.
 pub const MEMORY_CAP: f64 = (1u64 << 30) as f64;
 
+/// An analysis error as the CLI reports it: a bad option is a usage error
+/// (exit 2), anything else (an integration that failed) a runtime one.
+pub fn analysis_error(e: dpend::analysis::AnalysisError) -> anyhow::Error {
+    match e {
+        dpend::analysis::AnalysisError::InvalidOption { .. } => UsageError(e.to_string()).into(),
+        other => other.into(),
+    }
+}
+
 /// Refuse up front a request that would keep `count` items of `bytes_each`
 /// bytes in memory beyond [`MEMORY_CAP`], naming the flags that set `count`.
 ///

@@ -8,7 +8,6 @@ use crate::scenario::{layered, start_warnings};
 use clap::{Args, ValueEnum};
 use dpend::analysis::lyapunov::{indicators, IndicatorOptions};
 use dpend::analysis::zero_one::{zero_one_test, ZeroOneOptions};
-use dpend::analysis::AnalysisError;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -86,13 +85,6 @@ pub struct IndicatorsArgs {
     pub quiet: bool,
 }
 
-fn usage_or(e: AnalysisError) -> anyhow::Error {
-    match e {
-        AnalysisError::InvalidOption { .. } => UsageError(e.to_string()).into(),
-        other => other.into(),
-    }
-}
-
 /// `dpend indicators`.
 pub fn run(args: &IndicatorsArgs) -> anyhow::Result<()> {
     let solver = SolverArgs {
@@ -136,7 +128,7 @@ pub fn run(args: &IndicatorsArgs) -> anyhow::Result<()> {
             note!("warning: {w}");
         }
     }
-    let r = indicators(&p, 0.0, y0, &opts).map_err(usage_or)?;
+    let r = indicators(&p, 0.0, y0, &opts).map_err(crate::error::analysis_error)?;
     let series: Vec<f64> = r
         .history
         .iter()
@@ -145,7 +137,10 @@ pub fn run(args: &IndicatorsArgs) -> anyhow::Result<()> {
         .collect();
     // The 0–1 test needs 100 samples; fewer: reported as not run.
     let zo = if series.len() >= 100 {
-        Some(zero_one_test(&series, &ZeroOneOptions::default()).map_err(usage_or)?)
+        Some(
+            zero_one_test(&series, &ZeroOneOptions::default())
+                .map_err(crate::error::analysis_error)?,
+        )
     } else {
         None
     };

@@ -10,7 +10,6 @@ use dpend::analysis::lyapunov::{
     largest_exponent, separation, spectrum, BenettinOptions, FitRange, SeparationOptions,
     SpectrumOptions,
 };
-use dpend::analysis::AnalysisError;
 use serde_json::json;
 use std::path::PathBuf;
 
@@ -127,13 +126,6 @@ impl LyapunovMethod {
     }
 }
 
-fn usage_or(e: AnalysisError) -> anyhow::Error {
-    match e {
-        AnalysisError::InvalidOption { .. } => UsageError(e.to_string()).into(),
-        other => other.into(),
-    }
-}
-
 fn not_for(names: &[(&str, bool)], method: &str) -> Result<(), UsageError> {
     for (name, given) in names {
         if *given {
@@ -229,7 +221,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
             };
             meta["estimator"] = json!({"method": "benettin", "d0": opts.d0, "tau": opts.tau,
                 "transient": opts.transient, "duration": opts.duration, "segments": opts.segments});
-            let r = largest_exponent(&p, 0.0, y0, &opts).map_err(usage_or)?;
+            let r = largest_exponent(&p, 0.0, y0, &opts).map_err(crate::error::analysis_error)?;
             let summary = json!({"exponent": r.exponent, "uncertainty": r.uncertainty,
                 "segment_exponents": r.segment_exponents, "averaging_time": r.averaging_time,
                 "evaluations": r.stats.n_eval});
@@ -280,7 +272,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
             // The series (t, ln d) and the fit's copy of it.
             crate::error::check_memory(opts.duration / opts.dt + 1.0, 64.0, "`--t-end` / `--dt`")?;
             meta["estimator"] = json!({"method": "separation", "d0": opts.d0, "duration": opts.duration, "dt": opts.dt});
-            let r = separation(&p, 0.0, y0, &opts).map_err(usage_or)?;
+            let r = separation(&p, 0.0, y0, &opts).map_err(crate::error::analysis_error)?;
             let f = &r.fit;
             let summary = json!({"slope": f.slope, "stderr": f.stderr,
                 "stderr_means": "the standard error of the least-squares slope over the fit region; not the exponent's uncertainty",
@@ -324,7 +316,7 @@ pub fn lyapunov(args: &LyapunovArgs) -> anyhow::Result<()> {
             };
             meta["estimator"] = json!({"method": "spectrum", "tau": opts.tau, "transient": opts.transient,
                 "duration": opts.duration, "segments": opts.segments});
-            let r = spectrum(&p, 0.0, y0, &opts).map_err(usage_or)?;
+            let r = spectrum(&p, 0.0, y0, &opts).map_err(crate::error::analysis_error)?;
             let summary = json!({"exponents": r.exponents, "uncertainty": r.uncertainty, "sum": r.sum,
                 "sum_uncertainty": r.sum_uncertainty, "averaging_time": r.averaging_time,
                 "evaluations": r.stats.n_eval});

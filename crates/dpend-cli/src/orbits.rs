@@ -79,13 +79,6 @@ pub struct OrbitsArgs {
     pub quiet: bool,
 }
 
-fn usage_or(e: AnalysisError) -> anyhow::Error {
-    match e {
-        AnalysisError::InvalidOption { .. } => UsageError(e.to_string()).into(),
-        other => other.into(),
-    }
-}
-
 /// 1 elliptic, −1 hyperbolic, −2 inverse hyperbolic, 0 parabolic.
 fn code(s: Stability) -> f64 {
     match s {
@@ -218,9 +211,10 @@ pub fn run(args: &OrbitsArgs) -> anyhow::Result<()> {
             args.seed_omega.as_deref().unwrap_or("-6:6:16"),
             deg,
         )?;
-        let seeds = seed_grid(ra, na, rw, nw).map_err(usage_or)?;
+        let seeds = seed_grid(ra, na, rw, nw).map_err(crate::error::analysis_error)?;
         meta["seeds"] = json!({"angle": [ra[0], ra[1], na], "omega": [rw[0], rw[1], nw]});
-        let found = search_periodic_orbits(&p, energy, &seeds, &opts).map_err(usage_or)?;
+        let found = search_periodic_orbits(&p, energy, &seeds, &opts)
+            .map_err(crate::error::analysis_error)?;
         let summary = json!({"orbits": found.iter().map(orbit_json).collect::<Vec<_>>(), "seeds": seeds.len()});
         with_exporter(args.format, args.output.as_deref(), |exp| {
             exp.begin(
@@ -275,7 +269,8 @@ pub fn run(args: &OrbitsArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     let seed = parse_seed(args.seed.as_deref().unwrap_or_default(), deg)?;
-    let orbit = find_periodic_orbit(&p, energy, seed, &opts).map_err(usage_or)?;
+    let orbit =
+        find_periodic_orbit(&p, energy, seed, &opts).map_err(crate::error::analysis_error)?;
     if let Some(to) = args.continue_to {
         let dc = Continuation::to(to);
         let cont = Continuation {
@@ -287,7 +282,7 @@ pub fn run(args: &OrbitsArgs) -> anyhow::Result<()> {
             ..dc
         };
         meta["continuation"] = json!({"to": to, "step": cont.step, "max_step": cont.max_step});
-        let fam = continue_orbit(&p, &orbit, &cont, &opts).map_err(usage_or)?;
+        let fam = continue_orbit(&p, &orbit, &cont, &opts).map_err(crate::error::analysis_error)?;
         let summary = json!({
             "orbits": fam.orbits.len(),
             "bifurcations": fam.bifurcations.iter().map(|b| json!({"energy": b.energy, "multiplier": b.multiplier, "orbit": orbit_json(&b.orbit)})).collect::<Vec<_>>(),
@@ -398,6 +393,6 @@ fn trajectory(
             ControlFlow::Continue(())
         })
         .map_err(AnalysisError::Ode)
-        .map_err(usage_or)?;
+        .map_err(crate::error::analysis_error)?;
     Ok(out)
 }
