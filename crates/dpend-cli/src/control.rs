@@ -1035,12 +1035,36 @@ pub struct RobustnessArgs {
     /// Write the table here (.csv or .json) instead of stdout.
     #[arg(long, short = 'o', value_name = "FILE")]
     pub output: Option<PathBuf>,
+    /// Also draw the success rates as bars, one per stress level (.png or .svg).
+    #[arg(long, value_name = "FILE.png")]
+    pub png: Option<PathBuf>,
+}
+
+/// The bar of one robustness row: its label and colour group.
+fn robustness_bar(r: &dpend_control::RobustnessRow) -> dpend_plot::RobustnessBar {
+    let v = r.stress.level();
+    let (label, group) = match r.stress {
+        Stress::Nominal => ("nominal".to_string(), 0),
+        Stress::Model(_) => (format!("model error ±{} %", 100.0 * v), 1),
+        Stress::VelocityNoise(_) => (format!("velocity noise {v} rad/s"), 2),
+        Stress::TorqueNoise(_) => (format!("torque noise {v} N m"), 3),
+        Stress::Delay(_) => (format!("delay {} ms", 1000.0 * v), 4),
+    };
+    dpend_plot::RobustnessBar {
+        label,
+        group,
+        successes: r.successes,
+        runs: r.runs,
+    }
 }
 
 /// `dpend control robustness`.
 pub fn robustness_cmd(args: &RobustnessArgs) -> anyhow::Result<()> {
     let setup = Setup::new(&args.source, &args.friction, &args.run)?;
     setup.controller()?; // the options are checked before the ensembles start
+    if let Some(png) = &args.png {
+        dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(format!("--png: {e}")))?;
+    }
     let mut stresses = vec![Stress::Nominal];
     for (spec, name, f) in [
         (
@@ -1111,14 +1135,41 @@ pub fn robustness_cmd(args: &RobustnessArgs) -> anyhow::Result<()> {
         }
         s
     };
+    let mut files = Vec::new();
+    if let Some(path) = &args.png {
+        use std::io::Write as _;
+        let f = stage("png", path)?;
+        let fig = dpend_plot::RobustnessPlot {
+            bars: rows.iter().map(robustness_bar).collect(),
+            title: format!(
+                "{} controller: success over {} runs per stress",
+                format!("{:?}", setup.args.controller).to_lowercase(),
+                args.runs
+            ),
+        };
+        let theme = dpend_plot::Theme::default();
+        let size = dpend_plot::Figure::default_size(&fig);
+        let bytes = match dpend_plot::ImageFormat::from_path(path)? {
+            dpend_plot::ImageFormat::Png => dpend_plot::render_png(&fig, size, &theme)?,
+            dpend_plot::ImageFormat::Svg => {
+                dpend_plot::render_svg(&fig, size, &theme)?.into_bytes()
+            }
+        };
+        f.file().write_all(&bytes)?;
+        files.push(f);
+    }
     match &args.output {
         Some(path) => {
             use std::io::Write as _;
             let f = stage("output", path)?;
             f.file().write_all(text.as_bytes())?;
-            commit_all(vec![f])?;
+            files.push(f);
+            commit_all(files)?;
         }
-        None => say!("{}", text.trim_end()),
+        None => {
+            commit_all(files)?;
+            say!("{}", text.trim_end())
+        }
     }
     Ok(())
 }

@@ -294,6 +294,86 @@ fn robustness_table_rows() {
     assert!(lines[1].starts_with("nominal,0,3,3,1,"), "{text}");
 }
 
+/// `--png`: one bar per stress level, each as long as its success rate
+/// (measured in pixels of the bar's colour against the nominal bar), beside
+/// the table.
+#[test]
+fn robustness_bars_are_the_success_rates() {
+    let dir = tempfile::tempdir().expect("tmp");
+    let (csv, png) = (dir.path().join("r.csv"), dir.path().join("r.png"));
+    let out = dpend()
+        .args([
+            "control",
+            "robustness",
+            "--controller",
+            "lqr",
+            "--input",
+            "both",
+        ])
+        .args([
+            "--t-end",
+            "2",
+            "--runs",
+            "4",
+            "--model-error",
+            "0.9",
+            "--velocity-noise",
+            "20",
+        ])
+        .args(["--torque-noise", "none", "--delays", "0.3", "-o"])
+        .arg(&csv)
+        .arg("--png")
+        .arg(&png)
+        .output()
+        .expect("run");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let table = std::fs::read_to_string(&csv).expect("table");
+    let rates: Vec<f64> = table
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).expect("rate").parse().expect("number"))
+        .collect();
+    assert_eq!(rates.len(), 4);
+    assert!(
+        rates[0] == 1.0 && rates.iter().any(|r| *r < 1.0),
+        "{rates:?}"
+    );
+    let dec = png::Decoder::new(std::fs::File::open(&png).expect("png"));
+    let mut reader = dec.read_info().expect("header");
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).expect("frame");
+    assert_eq!((info.width, info.height), (900, 140 + 46 * 4));
+    let ch = info.color_type.samples();
+    let px = |x: u32, y: u32| {
+        let i = (y as usize * info.width as usize + x as usize) * ch;
+        [buf[i], buf[i + 1], buf[i + 2]]
+    };
+    // The longest run of each group colour in any row: the bar's length.
+    let colours = [[0u8, 114, 178], [213, 94, 0], [0, 158, 115], [230, 159, 0]];
+    let longest = |c: [u8; 3]| {
+        (0..info.height)
+            .map(|y| (0..info.width).filter(|x| px(*x, y) == c).count())
+            .max()
+            .unwrap_or(0) as f64
+    };
+    let full = longest(colours[0]);
+    assert!(full > 300.0, "nominal bar {full} px");
+    // Groups: nominal, model error, velocity noise, delay (torque noise none).
+    for (k, c) in colours.iter().enumerate().skip(1) {
+        let want = rates[k] * full;
+        let got = longest(*c);
+        assert!(
+            (got - want).abs() <= 2.0,
+            "bar {k}: {got} px, rate {} of {full}",
+            rates[k]
+        );
+    }
+}
+
 #[test]
 fn bad_input_exits_2_and_writes_nothing() {
     let dir = tempfile::tempdir().expect("tmp");

@@ -56,6 +56,7 @@ pub use figures::lyapunov::LyapunovPlot;
 pub use figures::phase::PhaseMatrix;
 pub use figures::poincare::PoincarePlot;
 pub use figures::replay::ReplayPlot;
+pub use figures::robustness::{RobustnessBar, RobustnessPlot};
 pub use figures::spectrum::SpectrumPlot;
 pub use figures::stiction::StictionPlot;
 pub use figures::timeseries::TimeSeries;

@@ -9,6 +9,7 @@ pub mod lyapunov;
 pub mod phase;
 pub mod poincare;
 pub mod replay;
+pub mod robustness;
 pub mod spectrum;
 pub mod stiction;
 pub mod timeseries;
