@@ -426,6 +426,7 @@ fn settle_block<const COUPLED: bool>(
             k[l] += if run { 1.0 } else { 0.0 };
         }
         // Ended lanes step with h = 0 (their state stays put until refilled).
+        let hh = half(&h);
         for s in 0..opts.substeps {
             let mut k1 = if s == 0 {
                 f0
@@ -433,9 +434,9 @@ fn settle_block<const COUPLED: bool>(
                 rhs_guarded(c, &y, &scalar)
             };
             plus(&mut k1, &q);
-            let mut k2 = rhs_guarded(c, &axpy_lanes(&y, &half(&h), &k1), &scalar);
+            let mut k2 = rhs_guarded(c, &axpy_lanes(&y, &hh, &k1), &scalar);
             plus(&mut k2, &q);
-            let mut k3 = rhs_guarded(c, &axpy_lanes(&y, &half(&h), &k2), &scalar);
+            let mut k3 = rhs_guarded(c, &axpy_lanes(&y, &hh, &k2), &scalar);
             plus(&mut k3, &q);
             let mut k4 = rhs_guarded(c, &axpy_lanes(&y, &h, &k3), &scalar);
             plus(&mut k4, &q);

@@ -184,15 +184,6 @@ impl<S: Jacobian<4>> System<M> for IndicatorSystem<'_, S> {
     }
 }
 
-/// A splitmix64 stream of uniform numbers in [−1, 1).
-fn uniform(state: &mut u64) -> f64 {
-    *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
-    let mut z = *state;
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    2.0 * ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64 - 1.0
-}
-
 /// A random orthonormal set of four vectors from `seed`.
 pub fn random_frame(seed: u64) -> [[f64; 4]; 4] {
     let mut st = seed;
@@ -200,7 +191,8 @@ pub fn random_frame(seed: u64) -> [[f64; 4]; 4] {
         let mut v = [[0.0; 4]; 4];
         for row in &mut v {
             for x in row.iter_mut() {
-                *x = uniform(&mut st);
+                // Uniform in [−1, 1) from the 0–1 test's splitmix64 stream.
+                *x = 2.0 * crate::zero_one::uniform(&mut st) - 1.0;
             }
         }
         let r = orthonormalize(&mut v);
