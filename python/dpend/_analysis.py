@@ -11,6 +11,15 @@ from . import _native
 __all__ = [
     "Classification",
     "EQUILIBRIA",
+    "IndicatorResult",
+    "OrbitFamily",
+    "PeriodicOrbit",
+    "ZeroOneResult",
+    "continue_orbit",
+    "indicators",
+    "periodic_orbit",
+    "search_periodic_orbits",
+    "zero_one_test",
     "Linearization",
     "LinearizationError",
     "LyapunovResult",
@@ -184,6 +193,70 @@ class LinearizationError(_Result):
     """
 
 
+class IndicatorResult(_Result):
+    """MEGNO, FLI, SALI and GALI_2..4 of one orbit (`dpend.indicators`).
+
+    Sampled every `tau` from t = 0, arrays (n,): `t`, `megno` (Y(t)),
+    `mean_megno` (⟨Y⟩(t): → 2 on a torus, → 0 near a stable periodic
+    orbit, ~ λ1 t/2 when chaotic), `ln_norm`, `fli`, `sali`; `gali` (3, n)
+    rows GALI_2, GALI_3, GALI_4; `y` (4, n) the orbit. The last values
+    `megno_final`, `fli_final`, `sali_final`, `gali_final` (3,);
+    `sali_floor_time`, `gali_floor_time` (3,) (NaN: never below `floor`);
+    `final_state` (4,); the options `t_end`, `tau`, `floor`, `seed`,
+    `method`, `rtol`, `atol`, `velocities`; `nfev`, `n_accepted`,
+    `n_rejected`.
+
+    Example:
+        >>> r = dpend.indicators(dpend.Pendulum.point_masses(), [0.5, -0.5, 0, 0], 100.0)
+        >>> r.megno_final                     # ≈ 2: quasi-periodic
+    """
+
+
+class ZeroOneResult(_Result):
+    """The 0–1 test for chaos (`dpend.zero_one_test`).
+
+    Fields: `k` (the median of the K_c: ≈ 0 regular, ≈ 1 chaotic), `c`
+    (m,) the random frequencies and `k_c` (m,) their K_c, `n_cut`,
+    `n_samples`, `frequencies`, `cut`, `seed`.
+
+    Example:
+        >>> dpend.zero_one_test(np.sin(np.arange(2000) * 0.3)).k     # ≈ 0
+    """
+
+
+class PeriodicOrbit(_Result):
+    """A periodic orbit (`dpend.periodic_orbit`, `dpend.search_periodic_orbits`).
+
+    Fields: `state` (4,) the start on the section θ2 = 0, ω2 > 0,
+    `energy` (J), `period` (s), `returns` (k), `section_points` (2, k) the
+    section points (θ1, ω1) in time order, `dp` (2, 2) the period map's
+    derivative on the section in (θ1, p1), `trace` (tr DP), `monodromy`
+    (4, 4), `multipliers` (2,) complex (λ, 1/λ), `stability`
+    ("elliptic", "hyperbolic", "inverse-hyperbolic", "parabolic"),
+    `residual`, `iterations`, `velocities`; from `dpend.periodic_orbit`
+    with `dt`, also `t` (n,) and `y` (4, n) over one period.
+
+    Example:
+        >>> o = dpend.periodic_orbit(dpend.Pendulum.point_masses(), -29.3, (0.0, 0.1))
+        >>> o.period, o.stability, abs(o.multipliers)
+    """
+
+
+class OrbitFamily(_Result):
+    """A family of periodic orbits continued in the energy (`dpend.continue_orbit`).
+
+    Fields: `energy`, `period`, `trace` (n,) along the family, `stability`
+    (n names), `orbits` (n `PeriodicOrbit`), `bifurcations` (list of dicts
+    `energy`, `multiplier` (+1 or −1), `orbit` (a `PeriodicOrbit`)),
+    `stopped` (None, or why the family ends early), `to`, `step`,
+    `max_step`.
+
+    Example:
+        >>> f = dpend.continue_orbit(dpend.Pendulum.point_masses(), -29.3, (0.0, 0.1), -25.0)
+        >>> f.energy, f.period
+    """
+
+
 def _wraps(native):
     def deco(f):
         f.__doc__ = native.__doc__
@@ -266,3 +339,36 @@ def linearization_error(pendulum, deflections=None, **options) -> LinearizationE
 
 #: The CLI's name of `linearization_error` (`dpend linerr`).
 linerr = linearization_error
+
+
+@_wraps(_native.indicators)
+def indicators(pendulum, y0, t_end=None, **options) -> IndicatorResult:
+    return IndicatorResult(_native.indicators(pendulum, y0, t_end, **options))
+
+
+@_wraps(_native.zero_one_test)
+def zero_one_test(series, **options) -> ZeroOneResult:
+    return ZeroOneResult(_native.zero_one_test(series, **options))
+
+
+def _orbit(d: dict) -> PeriodicOrbit:
+    return PeriodicOrbit(d)
+
+
+@_wraps(_native.periodic_orbit)
+def periodic_orbit(pendulum, energy, seed, **options) -> PeriodicOrbit:
+    return _orbit(_native.periodic_orbit(pendulum, energy, seed, **options))
+
+
+@_wraps(_native.search_periodic_orbits)
+def search_periodic_orbits(pendulum, energy, seeds=None, **options) -> list[PeriodicOrbit]:
+    return [_orbit(d) for d in _native.search_periodic_orbits(pendulum, energy, seeds, **options)]
+
+
+@_wraps(_native.continue_orbit)
+def continue_orbit(pendulum, energy, seed, to, **options) -> OrbitFamily:
+    f = OrbitFamily(_native.continue_orbit(pendulum, energy, seed, to, **options))
+    f["orbits"] = [_orbit(d) for d in f["orbits"]]
+    for b in f["bifurcations"]:
+        b["orbit"] = _orbit(b["orbit"])
+    return f

@@ -289,6 +289,31 @@ def jacobian(pendulum: Pendulum, x: ArrayLike, *, coordinates: Literal["absolute
 def linearization_error(pendulum: Pendulum, deflections: ArrayLike | None = None, *, degrees: bool = False,
                         joint: Literal["shoulder", "elbow"] = "shoulder", about: _Equilibrium = "down-down",
                         t_end: float = 10.0, dt: float = 0.01, tol: float = 1e-12) -> dict[str, Any]: ...
+def indicators(pendulum: Pendulum, y0: ArrayLike, t_end: float | None = None, *,
+               tau: float | None = None, floor: float | None = None, seed: int | None = None,
+               method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
+               h_max: float | None = None, max_steps: int = 100_000_000,
+               velocities: bool = True) -> dict[str, Any]: ...
+def zero_one_test(series: ArrayLike, *, frequencies: int | None = None, cut: float | None = None,
+                  seed: int | None = None) -> dict[str, Any]: ...
+def periodic_orbit(pendulum: Pendulum, energy: float, seed: tuple[float, float], *, returns: int = 1,
+                   tol: float | None = None, max_iterations: int = 40, t_max: float | None = None,
+                   method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
+                   h_max: float | None = None, max_steps: int = 100_000_000, dt: float | None = 0.01,
+                   velocities: bool = True) -> dict[str, Any]: ...
+def search_periodic_orbits(pendulum: Pendulum, energy: float, seeds: ArrayLike | None = None, *,
+                           seed_angle: tuple[float, float, int] | None = None,
+                           seed_omega: tuple[float, float, int] | None = None, returns: int = 1,
+                           tol: float | None = None, max_iterations: int = 40, t_max: float | None = None,
+                           method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
+                           h_max: float | None = None, max_steps: int = 100_000_000,
+                           velocities: bool = True) -> list[dict[str, Any]]: ...
+def continue_orbit(pendulum: Pendulum, energy: float, seed: tuple[float, float], to: float, *,
+                   step: float | None = None, max_step: float | None = None, returns: int = 1,
+                   tol: float | None = None, max_iterations: int = 40, t_max: float | None = None,
+                   method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
+                   h_max: float | None = None, max_steps: int = 100_000_000,
+                   velocities: bool = True) -> dict[str, Any]: ...
 # --- maps (dpend.map wraps this dict into a MapResult; dpend.dask.map) ---------
 
 MapAxis = tuple[str, float, float, int]

@@ -136,3 +136,26 @@ def test_linerr_is_the_cli(s):
     assert np.array_equal(c["theta2_lin"], e.linear[:, 1].ravel())
     assert np.array_equal(c["error1"], e.angle_error[:, 0].ravel())
     assert np.array_equal(c["error"], e.error.ravel())
+
+
+def test_indicators_are_the_cli(s):
+    cols, v = table("indicators", "--t-end", "40")
+    r = dpend.indicators(s.pendulum, s.y0, 40.0)
+    c = dict(zip(cols, v))
+    for name in ("t", "megno", "mean_megno", "ln_norm", "fli", "sali"):
+        assert np.array_equal(c[name], r[name]), name
+    assert np.array_equal(np.array([c["gali2"], c["gali3"], c["gali4"]]), r.gali)
+
+
+def test_orbits_are_the_cli(s):
+    doc = json.loads(run("orbits", "--energy", "-20", "--seed", "0,1", "--format", "json", "-q"))
+    o = dpend.periodic_orbit(s.pendulum, -20.0, (0.0, 1.0))
+    c = dict(zip(doc["columns"], np.array(doc["rows"]).T))
+    assert doc["summary"]["period"] == o.period and doc["summary"]["residual"] == o.residual
+    assert np.array_equal(c["t"], o.t)
+    assert np.array_equal(np.array([c["theta1"], c["theta2"], c["omega1"], c["omega2"]]), o.y)
+    assert np.array_equal(np.array(doc["summary"]["monodromy"]), o.monodromy)
+    doc = json.loads(run("orbits", "--energy", "-20", "--seed-angle", "-0.5:0.5:3", "--seed-omega", "-2:2:3",
+                         "--format", "json", "-q"))
+    found = dpend.search_periodic_orbits(s.pendulum, -20.0, seed_angle=(-0.5, 0.5, 3), seed_omega=(-2, 2, 3))
+    assert [x["period"] for x in doc["summary"]["orbits"]] == [x.period for x in found]

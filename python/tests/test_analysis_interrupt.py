@@ -26,6 +26,9 @@ LONG_CALLS = {
     "classify": "dpend.classify(p, [2.0, 2.5, 0.0, 0.0], 1e6, dt=1.0)",
     "poincare": "dpend.poincare(p, [2.0, 2.5, 0.0, 0.0], 1e9)",
     "linerr": "dpend.linerr(p, [0.1, 0.2], t_end=1e7, dt=10.0)",
+    "indicators": "dpend.indicators(p, [2.0, 2.5, 0.0, 0.0], 1e6, tau=10.0)",
+    # Thousands of Newton solves on all cores.
+    "orbit_search": "dpend.search_periodic_orbits(p, 0.0, seed_angle=(-3, 3, 100), seed_omega=(-6, 6, 100))",
 }
 
 

@@ -1,7 +1,9 @@
 //! The analyses of `dpend-analysis` for Python: Poincaré sections and
 //! fixed-energy maps, Lyapunov exponents (Benettin, the paper's separation
 //! fit, the whole spectrum), classification, power spectra, and the
-//! linearization about the equilibria with the linear model's error.
+//! linearization about the equilibria with the linear model's error, the
+//! chaos indicators (MEGNO, FLI, SALI, GALI, the 0–1 test) and periodic
+//! orbits (Newton shooting, searches, continuation in energy).
 //!
 //! Each binding converts its arguments (the CLI's names and defaults),
 //! runs the crate's function through [`crate::run::interruptible`] (off
@@ -11,8 +13,10 @@
 
 pub mod classify;
 pub mod common;
+pub mod indicators;
 pub mod linearize;
 pub mod lyapunov;
+pub mod orbits;
 pub mod poincare;
 
 use pyo3::prelude::*;
@@ -28,5 +32,10 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(linearize::linearize, m)?)?;
     m.add_function(wrap_pyfunction!(linearize::jacobian, m)?)?;
     m.add_function(wrap_pyfunction!(linearize::linearization_error, m)?)?;
+    m.add_function(wrap_pyfunction!(indicators::indicators, m)?)?;
+    m.add_function(wrap_pyfunction!(indicators::zero_one_test, m)?)?;
+    m.add_function(wrap_pyfunction!(orbits::periodic_orbit, m)?)?;
+    m.add_function(wrap_pyfunction!(orbits::search_periodic_orbits, m)?)?;
+    m.add_function(wrap_pyfunction!(orbits::continue_orbit, m)?)?;
     Ok(())
 }

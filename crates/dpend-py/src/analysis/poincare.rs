@@ -196,6 +196,53 @@ fn axis(
     Ok(([a, b], n as usize))
 }
 
+/// The seeds `(angle, omega)` of a fixed-energy map or an orbit search:
+/// `seeds` of shape (2, S), or the grid `seed_angle` × `seed_omega` (each
+/// `(from, to, n)`, the defaults when not given).
+pub fn seed_list(
+    py: Python<'_>,
+    seeds: Option<&Bound<'_, PyAny>>,
+    seed_angle: Option<&Bound<'_, PyAny>>,
+    seed_omega: Option<&Bound<'_, PyAny>>,
+    default_angle: (f64, f64, i64),
+    default_omega: (f64, f64, i64),
+) -> PyResult<Vec<[f64; 2]>> {
+    let list: Vec<[f64; 2]> = match seeds {
+        Some(s) => {
+            if seed_angle.is_some() || seed_omega.is_some() {
+                return Err(value_error(
+                    "give `seeds` or `seed_angle`/`seed_omega`, not both",
+                ));
+            }
+            let a = as_array(py, s, "seeds")?;
+            let ro = a.readonly();
+            let v = ro.as_array();
+            if v.ndim() != 2 || v.shape()[0] != 2 || v.shape()[1] == 0 {
+                return Err(value_error(format!(
+                    "`seeds` must have shape (2, S), S >= 1 (rows: angle, omega); got shape {:?}",
+                    a.shape()
+                )));
+            }
+            (0..v.shape()[1]).map(|k| [v[[0, k]], v[[1, k]]]).collect()
+        }
+        None => {
+            let (ra, na) = axis(seed_angle, "seed_angle", default_angle)?;
+            let (rw, nw) = axis(seed_omega, "seed_omega", default_omega)?;
+            seed_grid(ra, na, rw, nw).map_err(|e| analysis(py, e))?
+        }
+    };
+    if let Some(s) = list
+        .iter()
+        .find(|s| !(s[0].is_finite() && s[1].is_finite()))
+    {
+        return Err(value_error(format!(
+            "invalid seed ({}, {}) in `seeds`: must be finite",
+            s[0], s[1]
+        )));
+    }
+    Ok(list)
+}
+
 /// A fixed-energy Poincaré map: many orbits of one energy, seeded on the
 /// section, integrated in parallel (`dpend poincare --energy`, the CLI's
 /// `plot poincare`).
@@ -271,39 +318,14 @@ pub fn poincare_map<'py>(
     let max_crossings = count("max_crossings", max_crossings)?;
     let sec = self::section(section, value, direction, modulo, projection, wrap)?;
     let solver = integrator(method, rtol, atol, h_max, max_steps, 1e-11)?;
-    let list: Vec<[f64; 2]> = match seeds {
-        Some(s) => {
-            if seed_angle.is_some() || seed_omega.is_some() {
-                return Err(value_error(
-                    "give `seeds` or `seed_angle`/`seed_omega`, not both",
-                ));
-            }
-            let a = as_array(py, s, "seeds")?;
-            let ro = a.readonly();
-            let v = ro.as_array();
-            if v.ndim() != 2 || v.shape()[0] != 2 || v.shape()[1] == 0 {
-                return Err(value_error(format!(
-                    "`seeds` must have shape (2, S), S >= 1 (rows: angle, omega); got shape {:?}",
-                    a.shape()
-                )));
-            }
-            (0..v.shape()[1]).map(|k| [v[[0, k]], v[[1, k]]]).collect()
-        }
-        None => {
-            let (ra, na) = axis(seed_angle, "seed_angle", (-3.0, 3.0, 11))?;
-            let (rw, nw) = axis(seed_omega, "seed_omega", (-6.0, 6.0, 11))?;
-            seed_grid(ra, na, rw, nw).map_err(|e| analysis(py, e))?
-        }
-    };
-    if let Some(s) = list
-        .iter()
-        .find(|s| !(s[0].is_finite() && s[1].is_finite()))
-    {
-        return Err(value_error(format!(
-            "invalid seed ({}, {}) in `seeds`: must be finite",
-            s[0], s[1]
-        )));
-    }
+    let list = seed_list(
+        py,
+        seeds,
+        seed_angle,
+        seed_omega,
+        (-3.0, 3.0, 11),
+        (-6.0, 6.0, 11),
+    )?;
     check_size(
         list.len() as f64 * max_crossings as f64,
         136.0,
