@@ -27,6 +27,11 @@
 //! period has two more multipliers at 1 (the flow and the energy), so
 //! `tr Φ = 2 + tr DP` (checked in the tests).
 //!
+//! *Without a section.* [`find_periodic_orbit_flow`] shoots on the flow
+//! with the period unknown (a phase condition and the energy as
+//! constraints), for orbits that never cross `θ2 = 0`;
+//! [`search_near_returns`] seeds it from the near-returns of a long orbit.
+//!
 //! # References
 //! - M. Hénon, "On the numerical computation of Poincaré maps", Physica D 5
 //!   (1982) 412–414, doi:10.1016/0167-2789(82)90034-3.
@@ -41,6 +46,12 @@ use dpend_models::Pendulum;
 use dpend_ode::{Direction, Event, Output, Record, System};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
+
+mod flow;
+pub use flow::{
+    find_periodic_orbit_flow, near_returns, same_orbit, search_near_returns, velocity_scale,
+    FlowOptions, FlowOrbit, NearReturn, NearReturnSearch, NearReturns,
+};
 
 /// Options of [`find_periodic_orbit`].
 ///
@@ -410,15 +421,9 @@ pub fn find_periodic_orbit(
     )
 }
 
-fn orbit_of(
-    p: &Pendulum,
-    energy: f64,
-    shot: Shot,
-    returns: usize,
-    iterations: usize,
-) -> PeriodicOrbit {
-    let tr = shot.dp[0][0] + shot.dp[1][1];
-    let det = shot.dp[0][0] * shot.dp[1][1] - shot.dp[0][1] * shot.dp[1][0];
+/// The multipliers `λ, det/λ` of a 2 × 2 map with trace `tr` and
+/// determinant `det`, and the stability verdict from `tr`.
+fn pair_of(tr: f64, det: f64) -> ([(f64, f64); 2], Stability) {
     // λ² − tr λ + det = 0.
     let disc = tr * tr - 4.0 * det;
     let multipliers = if disc >= 0.0 {
@@ -442,6 +447,19 @@ fn orbit_of(
     } else {
         Stability::InverseHyperbolic
     };
+    (multipliers, stability)
+}
+
+fn orbit_of(
+    p: &Pendulum,
+    energy: f64,
+    shot: Shot,
+    returns: usize,
+    iterations: usize,
+) -> PeriodicOrbit {
+    let tr = shot.dp[0][0] + shot.dp[1][1];
+    let det = shot.dp[0][0] * shot.dp[1][1] - shot.dp[0][1] * shot.dp[1][0];
+    let (multipliers, stability) = pair_of(tr, det);
     let mut section_points = shot.ret.points.clone();
     // The start first (the k-th return is the start itself), then the others.
     section_points.rotate_right(1);
