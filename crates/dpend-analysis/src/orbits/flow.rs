@@ -66,6 +66,7 @@
 use super::{gap, pair_of, Stability};
 use crate::error::{invalid, AnalysisError};
 use crate::lyapunov::TangentSystem;
+use crate::poincare::wrap_angle;
 use crate::Integrator;
 use dpend_models::Pendulum;
 use dpend_ode::{Direction, Event, Output, Record, System};
@@ -106,7 +107,8 @@ impl Default for FlowOptions {
 /// A periodic orbit found on the flow.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FlowOrbit {
-    /// A canonical state of the orbit (where Newton converged).
+    /// A canonical state of the orbit (where Newton converged; the angles
+    /// wrapped into (−π, π]).
     pub state: [f64; 4],
     /// Its energy.
     pub energy: f64,
@@ -421,6 +423,8 @@ fn flow_orbit_of(
         .map(|c| (c.re, c.im))
         .collect();
     ev.sort_by(|a, b| b.0.hypot(b.1).total_cmp(&a.0.hypot(a.1)));
+    // The angles wrapped into (−π, π]: the same state of the pendulum.
+    let x = [wrap_angle(x[0]), wrap_angle(x[1]), x[2], x[3]];
     Ok(FlowOrbit {
         state: x,
         energy,
