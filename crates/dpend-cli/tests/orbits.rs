@@ -343,6 +343,13 @@ fn a_driven_damped_pendulum_s_periodic_response_is_the_library_s() {
     let s = &v["summary"];
     assert!((s["period"].as_f64().unwrap() - 1.0 / f).abs() < 1e-12);
     assert_eq!(s["stable"], true);
+    let diff = ["theta1", "theta2", "omega1", "omega2"]
+        .iter()
+        .enumerate()
+        .fold(0.0f64, |m, (k, n)| {
+            m.max((s["state"][n].as_f64().unwrap() - want[k]).abs())
+        });
+    eprintln!("CLI response vs the library's on Pendulum::with_forces: {diff:.1e}");
     for (k, name) in ["theta1", "theta2", "omega1", "omega2"].iter().enumerate() {
         let got = s["state"][name].as_f64().unwrap();
         assert!((got - want[k]).abs() < 1e-8, "{name}: {got} vs {}", want[k]);

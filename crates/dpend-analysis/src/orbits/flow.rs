@@ -327,7 +327,10 @@ pub fn find_periodic_orbit_flow(
         if it == opts.max_iterations {
             return not_converged(it, r, "Newton did not converge");
         }
-        if it >= 25 && r > 1e-3 {
+        // From a good seed Newton converges in a dozen iterations; a seed
+        // still far off after 15 (or 8, with a residual of order one) is
+        // given up early, which keeps a search's failed seeds cheap.
+        if (it >= 15 && r > 1e-3) || (it >= 8 && r > 1e-1) {
             return not_converged(it, r, "Newton is not converging (the residual stays large)");
         }
         let gh = grad_h(&f0);
