@@ -508,7 +508,8 @@ pub fn same_orbit(
 pub struct NearReturns {
     /// Length of the long orbit, s (> 0).
     pub duration: f64,
-    /// Its sample spacing, s (> 0; at most 10⁷ samples).
+    /// Its sample spacing, s (> 0; at most 10⁶ samples, and at most 10¹⁰
+    /// samples × lags).
     pub dt: f64,
     /// Shortest return time, s (> 0, at least 2 dt).
     pub min_period: f64,
@@ -563,8 +564,8 @@ fn check_near(nr: &NearReturns) -> Result<(), AnalysisError> {
     if !(nr.duration.is_finite() && nr.duration > 0.0) {
         return invalid("duration", nr.duration, "must be a finite number > 0");
     }
-    if !(nr.dt.is_finite() && nr.dt > 0.0 && nr.duration / nr.dt <= 1e7) {
-        return invalid("dt", nr.dt, "must be > 0 with at most 1e7 samples");
+    if !(nr.dt.is_finite() && nr.dt > 0.0 && nr.duration / nr.dt <= 1e6) {
+        return invalid("dt", nr.dt, "must be > 0 with at most 1e6 samples");
     }
     if !(nr.min_period.is_finite() && nr.min_period >= 2.0 * nr.dt) {
         return invalid("min_period", nr.min_period, "must be finite and >= 2 dt");
@@ -575,6 +576,13 @@ fn check_near(nr: &NearReturns) -> Result<(), AnalysisError> {
             "max_period",
             nr.max_period,
             "must be finite, > min_period and <= duration",
+        );
+    }
+    if (nr.duration / nr.dt) * (nr.max_period / nr.dt) > 1e10 {
+        return invalid(
+            "max_period",
+            nr.max_period,
+            "with duration and dt gives more than 1e10 distances (samples × lags)",
         );
     }
     if !(nr.threshold.is_finite() && nr.threshold > 0.0) {
@@ -597,7 +605,7 @@ fn check_near(nr: &NearReturns) -> Result<(), AnalysisError> {
 ///
 /// between samples `i` and `i + k` (angles wrapped, `Ω` the
 /// [`velocity_scale`]) is a near-return where it is a local minimum in `k`
-/// and below `threshold`. A near-return repeats along the segment that
+/// and below `threshold` (the four closest of each sample `i`). A near-return repeats along the segment that
 /// shadows a periodic orbit (`(i + 1, k)`, … are as close): of those within
 /// a lag `k` in `i` and 5 % (at least 2 samples) in `k` of a closer one only
 /// the closest is kept, and the `max_seeds` closest are returned, closest
@@ -663,6 +671,9 @@ pub fn near_returns(
                     cur = next;
                 }
             }
+            // The four closest of this start (memory stays O(samples)).
+            out.sort_by(|a, b| a.0.total_cmp(&b.0));
+            out.truncate(4);
             out.into_iter()
         })
         .collect();
@@ -724,6 +735,7 @@ pub fn search_near_returns(
     if x0.iter().any(|v| !v.is_finite()) {
         return invalid("start", format!("{x0:?}"), "every component must be finite");
     }
+    check_near(nr)?;
     let energy = p.energy(&x0).total;
     check_flow(p, &x0, nr.max_period.min(opts.t_max), energy, opts)?;
     let seeds = near_returns(p, x0, nr, &opts.integrator)?;
