@@ -1,7 +1,9 @@
 //! `dpend identify`: the rig's base parameters from measured logs (least
 //! squares, `dpend_rig::identify`), written as a parameter file the other
 //! commands read, with a report of the estimates, what the data cannot
-//! separate, and the torque RMSE on logs not used in the fit.
+//! separate, and the torque RMSE on logs not used in the fit; with
+//! `--refine output-error`, the estimate refined so that the model replays
+//! the logs' motion (`dpend_rig::refine`), validated beside it.
 
 use crate::error::{note, say, UsageError};
 use crate::output::Staged;
@@ -12,6 +14,7 @@ use dpend_rig::identify::{
     torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status, TorqueRmse, BASE_KEYS,
     BASE_MEANING, BASE_UNITS,
 };
+use dpend_rig::refine::{refine_output_error, shooting, RefineOptions, Refined, SegmentStart};
 use dpend_rig::{read_params, write_params, Log, RigError, TorqueSource};
 use serde_json::json;
 use std::fmt::Write as _;
@@ -35,6 +38,29 @@ pub enum ReportFormat {
     /// One JSON document with the same.
     Json,
 }
+
+/// What follows the equation-error fit.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum RefineArg {
+    /// The equation-error (torque) least squares alone.
+    None,
+    /// Refine it by output error: the model replays the logs' torques and the parameters are adjusted to its angles (multiple shooting, Levenberg–Marquardt).
+    OutputError,
+}
+
+/// Where each segment of the output-error refinement starts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SegmentStartArg {
+    /// The log's own row: measured angles and velocities.
+    Measured,
+    /// The low-passed measured state (the fit's filter).
+    Filtered,
+    /// Four unknowns per segment, estimated with the parameters.
+    Free,
+}
+
+/// The largest `--max-iterations`.
+pub const MAX_ITERATIONS: usize = 100_000;
 
 /// `dpend identify`.
 #[derive(Debug, Args)]
@@ -63,6 +89,21 @@ pub struct IdentifyArgs {
     /// Which torque the fit explains.
     #[arg(long, value_enum, default_value_t = TorqueArg::Measured)]
     pub torque: TorqueArg,
+    /// Refine the equation-error estimate: output-error (the replayed angles' error, minimised over segments of --segment seconds); the file then holds the refined parameters.
+    #[arg(long, value_enum, default_value_t = RefineArg::None)]
+    pub refine: RefineArg,
+    /// Segment length of the output-error refinement, s (> 0), or `whole` (one segment: the plain output-error fit). Default 1.
+    #[arg(long, value_name = "SECONDS|whole")]
+    pub segment: Option<String>,
+    /// Where each segment's replay starts (default filtered).
+    #[arg(long, value_enum)]
+    pub segment_start: Option<SegmentStartArg>,
+    /// Weight of the torque equations beside the angles in the refinement, rad per N m, >= 0 (default 0: the angles alone).
+    #[arg(long, value_name = "RAD_PER_NM")]
+    pub torque_weight: Option<f64>,
+    /// Most Levenberg–Marquardt iterations of the refinement, 1 to 100000 (default 300).
+    #[arg(long, value_name = "N")]
+    pub max_iterations: Option<usize>,
     /// Format of the report on stdout.
     #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
     pub format: ReportFormat,
@@ -82,7 +123,71 @@ struct Validation {
     prior: TorqueRmse,
     replay: Option<ReplayValidation>,
     replay_prior: Option<ReplayValidation>,
+    refined: Option<(TorqueRmse, Option<ReplayValidation>)>,
     also_fitted: bool,
+}
+
+/// The refinement's options from the flags, checked, naming the flag and
+/// its range; `None` without `--refine output-error` (then its flags are a
+/// usage error).
+fn refine_options(args: &IdentifyArgs) -> Result<Option<RefineOptions>, UsageError> {
+    if args.refine == RefineArg::None {
+        let given: Vec<&str> = [
+            ("--segment", args.segment.is_some()),
+            ("--segment-start", args.segment_start.is_some()),
+            ("--torque-weight", args.torque_weight.is_some()),
+            ("--max-iterations", args.max_iterations.is_some()),
+        ]
+        .iter()
+        .filter(|(_, g)| *g)
+        .map(|(f, _)| *f)
+        .collect();
+        if !given.is_empty() {
+            return Err(UsageError(format!(
+                "{} only apply with --refine output-error",
+                given.join(", ")
+            )));
+        }
+        return Ok(None);
+    }
+    let mut o = RefineOptions::default();
+    if let Some(text) = &args.segment {
+        o.segment = if text.trim() == "whole" {
+            f64::INFINITY
+        } else {
+            match text.trim().parse::<f64>() {
+                Ok(v) if v.is_finite() && v > 0.0 => v,
+                _ => {
+                    return Err(UsageError(format!(
+                        "--segment {text}: the segment length must be a number of seconds > 0, \
+                         or `whole`"
+                    )))
+                }
+            }
+        };
+    }
+    o.start = match args.segment_start {
+        Some(SegmentStartArg::Measured) => SegmentStart::Measured,
+        Some(SegmentStartArg::Free) => SegmentStart::Free,
+        Some(SegmentStartArg::Filtered) | None => SegmentStart::Filtered,
+    };
+    if let Some(w) = args.torque_weight {
+        if !(w.is_finite() && w >= 0.0) {
+            return Err(UsageError(format!(
+                "--torque-weight {w}: the weight must be a finite number >= 0 (rad per N m)"
+            )));
+        }
+        o.torque_weight = w;
+    }
+    if let Some(n) = args.max_iterations {
+        if !(1..=MAX_ITERATIONS).contains(&n) {
+            return Err(UsageError(format!(
+                "--max-iterations {n} is not one of 1 to {MAX_ITERATIONS}"
+            )));
+        }
+        o.max_iterations = n;
+    }
+    Ok(Some(o))
 }
 
 fn same_file(a: &Path, b: &Path) -> bool {
@@ -134,19 +239,18 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
         ))
         .into());
     }
+    let refine = refine_options(args)?;
     // Fail on an unwritable output before the work; dropped unwritten on
     // any error below.
     let staged = Staged::new(&args.output)?;
     let known = Known::of(&prior);
-    let read = |path: &Path| -> anyhow::Result<Prepared> {
+    let mut fit_logs = Vec::new();
+    let mut data: Vec<Prepared> = Vec::new();
+    for path in &args.logs {
         let log = Log::read(path).map_err(usage_of)?;
-        prepare(&log, &known, &pre).map_err(usage_of)
-    };
-    let data: Vec<Prepared> = args
-        .logs
-        .iter()
-        .map(|p| read(p))
-        .collect::<anyhow::Result<_>>()?;
+        data.push(prepare(&log, &known, &pre).map_err(usage_of)?);
+        fit_logs.push(log);
+    }
     // The validation logs are read before the fit: a bad one fails fast.
     let mut checks = Vec::new();
     for path in &args.validate {
@@ -156,6 +260,20 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
     }
     let result = fit(&data, &fix).map_err(usage_of)?;
     let fitted = fitted_params(&result.theta, &prior).map_err(usage_of)?;
+    let refined: Option<(RefineOptions, Refined, RigParams)> = match refine {
+        None => None,
+        Some(o) => {
+            let segs = fit_logs
+                .iter()
+                .map(|l| shooting(l, &pre, prior.torque_limits(), &o))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| UsageError(format!("--refine output-error: {e}")))?;
+            let r = refine_output_error(&segs, &data, &result.theta, &fix, &prior, &o)
+                .map_err(|e| UsageError(format!("--refine output-error: {e}")))?;
+            let p = fitted_params(&r.theta, &prior).map_err(usage_of)?;
+            Some((o, r, p))
+        }
+    };
     let theta_prior = base_parameters(&prior);
     let validations: Vec<Validation> = checks
         .into_iter()
@@ -164,6 +282,12 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
             prior: torque_rmse(&d, &theta_prior),
             replay: replay_validation(&log, &fitted, pre.torque),
             replay_prior: replay_validation(&log, &prior, pre.torque),
+            refined: refined.as_ref().map(|(_, r, p)| {
+                (
+                    torque_rmse(&d, &r.theta),
+                    replay_validation(&log, p, pre.torque),
+                )
+            }),
             also_fitted: args.logs.iter().any(|l| same_file(l, path)),
             data: d,
         })
@@ -172,11 +296,19 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
         .iter()
         .map(|d| (torque_rmse(d, &result.theta), torque_rmse(d, &theta_prior)))
         .collect();
-    let model_notes = fitted.pendulum().map(|p| p.warnings()).unwrap_or_default();
+    let in_sample_refined: Vec<TorqueRmse> = match &refined {
+        Some((_, r, _)) => data.iter().map(|d| torque_rmse(d, &r.theta)).collect(),
+        None => Vec::new(),
+    };
+    let written = refined.as_ref().map(|(_, _, p)| p).unwrap_or(&fitted);
+    let model_notes = written.pendulum().map(|p| p.warnings()).unwrap_or_default();
     let logs: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
     let log_refs: Vec<&str> = logs.iter().map(String::as_str).collect();
-    let header = provenance(&log_refs, &args.params.display().to_string(), &pre, &result);
-    let text = write_params(&fitted, &header);
+    let mut header = provenance(&log_refs, &args.params.display().to_string(), &pre, &result);
+    if let Some((o, r, _)) = &refined {
+        header = refined_header(&header, o, r);
+    }
+    let text = write_params(written, &header);
     {
         let mut f = staged.file();
         f.write_all(text.as_bytes())?;
@@ -191,6 +323,8 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
         in_sample: &in_sample,
         validations: &validations,
         model_notes: &model_notes,
+        refined: refined.as_ref().map(|(o, r, _)| (o, r)),
+        in_sample_refined: &in_sample_refined,
     };
     match args.format {
         ReportFormat::Text => {
@@ -201,16 +335,88 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
     }
     if !args.quiet {
         note!(
-            "wrote {} ({} base parameters fitted, {} held)",
+            "wrote {} ({} base parameters fitted, {} held{})",
             args.output.display(),
             result.estimated.len(),
-            9 - result.estimated.len()
+            9 - result.estimated.len(),
+            if refined.is_some() {
+                "; refined by output error"
+            } else {
+                ""
+            }
         );
     }
     Ok(())
 }
 
+/// The fitted file's header with the refinement: the status lines of the
+/// refined estimate replace the equation-error fit's.
+fn refined_header(header: &str, o: &RefineOptions, r: &Refined) -> String {
+    let rig_key = ["I1", "I2", "Ir", "r1", "r2", "b1", "b2", "cf1", "cf2"];
+    let pick = |st: Status| -> Vec<String> {
+        (0..9)
+            .filter(|&j| r.status[j] == st)
+            .map(|j| {
+                if rig_key[j] == BASE_KEYS[j] {
+                    rig_key[j].to_string()
+                } else {
+                    format!("{} (from {})", rig_key[j], BASE_KEYS[j])
+                }
+            })
+            .collect()
+    };
+    let mut h = String::new();
+    for line in header.lines() {
+        if line.starts_with("fitted:")
+            || line.starts_with("held at given values:")
+            || line.starts_with("held at 0")
+        {
+            continue;
+        }
+        h.push_str(line);
+        h.push('\n');
+        if line.starts_with("  (") {
+            h.push_str(&format!(
+                "  then refined by output error: {} segment(s) of {}, {} starts, torque weight {} \
+                 rad/(N m); replay RMS on the fitted logs {} → {} (q1), {} → {} (q2) rad\n",
+                r.segments,
+                segment_name(o.segment),
+                o.start.name(),
+                o.torque_weight,
+                sig(r.rms_start[0]),
+                sig(r.rms[0]),
+                sig(r.rms_start[1]),
+                sig(r.rms[1])
+            ));
+            for (st, what) in [
+                (Status::Fitted, "fitted"),
+                (Status::Fixed, "held at given values"),
+                (
+                    Status::AtBound,
+                    "held at 0 (the best estimate within the allowed ranges)",
+                ),
+            ] {
+                let v = pick(st);
+                if !v.is_empty() {
+                    h.push_str(&format!("{what}: {}\n", v.join(", ")));
+                }
+            }
+        }
+    }
+    h
+}
+
+fn segment_name(s: f64) -> String {
+    if s.is_finite() {
+        format!("{} s", sig(s))
+    } else {
+        "the whole record".into()
+    }
+}
+
 struct Report<'a> {
+    refined: Option<(&'a RefineOptions, &'a Refined)>,
+    in_sample_refined: &'a [TorqueRmse],
     args: &'a IdentifyArgs,
     prior: &'a RigParams,
     pre: &'a Preprocess,
@@ -322,15 +528,84 @@ impl Report<'_> {
                 let _ = writeln!(o, "  - {w}");
             }
         }
+        if let Some((ro, r)) = self.refined {
+            let _ = writeln!(
+                o,
+                "\noutput-error refinement: {} segment(s) of {}, {} starts, torque weight {} rad/(N \
+                 m); {} angle residuals, {} unknowns; {} iterations, {}",
+                r.segments,
+                segment_name(ro.segment),
+                ro.start.name(),
+                ro.torque_weight,
+                r.residuals,
+                r.unknowns,
+                r.iterations,
+                if r.converged {
+                    "converged"
+                } else {
+                    "not converged"
+                }
+            );
+            let _ = writeln!(
+                o,
+                "{:<20} {:>11} {:>10} {:>11} {:>11}  {:<9} unit",
+                "base parameter", "refined", "± s.e.", "eq. error", "prior", "status"
+            );
+            for j in 0..9 {
+                let name = if BASE_KEYS[j] == BASE_MEANING[j] {
+                    BASE_KEYS[j].to_string()
+                } else {
+                    format!("{} = {}", BASE_KEYS[j], BASE_MEANING[j])
+                };
+                let _ = writeln!(
+                    o,
+                    "{:<20} {:>11} {:>10} {:>11} {:>11}  {:<9} {}",
+                    name,
+                    sig(r.theta[j]),
+                    opt(r.std_error[j]),
+                    sig(f.theta[j]),
+                    sig(prior[j]),
+                    r.status[j].name(),
+                    BASE_UNITS[j]
+                );
+            }
+            let _ = writeln!(
+                o,
+                "replay RMS over the segments, rad: q1 {} → {}, q2 {} → {} (equation error → \
+                 refined)",
+                sig(r.rms_start[0]),
+                sig(r.rms[0]),
+                sig(r.rms_start[1]),
+                sig(r.rms[1])
+            );
+            let _ = writeln!(
+                o,
+                "(± s.e. from σ̂² (JᵀJ)⁻¹ of the Levenberg–Marquardt Jacobian; replay residuals \
+                 are correlated over seconds, so it understates the uncertainty)"
+            );
+            for w in &r.warnings {
+                let _ = writeln!(o, "  - {w}");
+            }
+            let _ = writeln!(o, "the file holds the refined parameters");
+        }
+        let refined = self.refined.is_some();
         let _ = writeln!(
             o,
             "\ntorque RMSE against the filtered measured torques, N m (shoulder, elbow, total):"
         );
-        let _ = writeln!(
-            o,
-            "{:<36} {:>8}   {:<26} {:<26}",
-            "log", "samples", "fitted", "prior"
-        );
+        if refined {
+            let _ = writeln!(
+                o,
+                "{:<36} {:>8}   {:<26} {:<26} {:<26}",
+                "log", "samples", "fitted (eq. error)", "refined", "prior"
+            );
+        } else {
+            let _ = writeln!(
+                o,
+                "{:<36} {:>8}   {:<26} {:<26}",
+                "log", "samples", "fitted", "prior"
+            );
+        }
         let row = |e: &TorqueRmse| {
             format!(
                 "{:>8} {:>8} {:>8}",
@@ -339,23 +614,29 @@ impl Report<'_> {
                 sig(e.total)
             )
         };
+        let mid = |e: Option<&TorqueRmse>| match e {
+            Some(e) => format!("{:<26} ", row(e)),
+            None => String::new(),
+        };
         for v in self.validations {
             let _ = writeln!(
                 o,
-                "{:<36} {:>8}   {:<26} {:<26}",
+                "{:<36} {:>8}   {:<26} {}{:<26}",
                 v.data.file,
                 v.data.len(),
                 row(&v.fitted),
+                mid(v.refined.as_ref().map(|r| &r.0)),
                 row(&v.prior)
             );
         }
-        for (d, (a, b)) in self.data.iter().zip(self.in_sample) {
+        for (k, (d, (a, b))) in self.data.iter().zip(self.in_sample).enumerate() {
             let _ = writeln!(
                 o,
-                "{:<36} {:>8}   {:<26} {:<26}",
+                "{:<36} {:>8}   {:<26} {}{:<26}",
                 format!("{} (fitted)", d.file),
                 d.len(),
                 row(a),
+                mid(self.in_sample_refined.get(k)),
                 row(b)
             );
         }
@@ -365,17 +646,30 @@ impl Report<'_> {
                 "\nreplay error (whole record, RMS q1, q2, rad; measured torque replayed from the \
                  first row, zero-order hold, RK4 on the log grid):"
             );
-            let _ = writeln!(o, "{:<36} {:<22} {:<22}", "log", "fitted", "prior");
             let cell = |r: &Option<ReplayValidation>| match r {
                 Some(r) => format!("{:>9} {:>9}", sig(r.rms[0]), sig(r.rms[1])),
                 None => "(replay failed)".to_string(),
             };
-            for v in self.validations {
+            if refined {
                 let _ = writeln!(
                     o,
-                    "{:<36} {:<22} {:<22}",
+                    "{:<36} {:<22} {:<22} {:<22}",
+                    "log", "fitted (eq. error)", "refined", "prior"
+                );
+            } else {
+                let _ = writeln!(o, "{:<36} {:<22} {:<22}", "log", "fitted", "prior");
+            }
+            for v in self.validations {
+                let r = match &v.refined {
+                    Some((_, rv)) => format!("{:<22} ", cell(rv)),
+                    None => String::new(),
+                };
+                let _ = writeln!(
+                    o,
+                    "{:<36} {:<22} {}{:<22}",
                     v.data.file,
                     cell(&v.replay),
+                    r,
                     cell(&v.replay_prior)
                 );
             }
@@ -423,6 +717,8 @@ impl Report<'_> {
                     "rmse_fitted": rmse_json(&v.fitted), "rmse_prior": rmse_json(&v.prior),
                     "replay": v.replay.map(|r| json!({"rms_rad": r.rms})),
                     "replay_prior": v.replay_prior.map(|r| json!({"rms_rad": r.rms})),
+                    "rmse_refined": v.refined.as_ref().map(|r| rmse_json(&r.0)),
+                    "replay_refined": v.refined.as_ref().and_then(|r| r.1).map(|r| json!({"rms_rad": r.rms})),
                 })
             })
             .collect();
@@ -448,6 +744,36 @@ impl Report<'_> {
             "warnings": f.warnings,
             "fitted_parameter_notes": self.model_notes,
             "validation": validation,
+            "refined": self.refined.map(|(ro, r)| {
+                let parameters: Vec<serde_json::Value> = (0..9)
+                    .map(|j| {
+                        json!({
+                            "key": BASE_KEYS[j],
+                            "estimate": r.theta[j],
+                            "std_error": r.std_error[j],
+                            "status": r.status[j].name(),
+                        })
+                    })
+                    .collect();
+                json!({
+                    "method": "output-error",
+                    "segment_s": ro.segment.is_finite().then_some(ro.segment),
+                    "segment_start": ro.start.name(),
+                    "torque_weight": ro.torque_weight,
+                    "segments": r.segments,
+                    "residuals": r.residuals,
+                    "unknowns": r.unknowns,
+                    "iterations": r.iterations,
+                    "converged": r.converged,
+                    "rms_rad_start": r.rms_start,
+                    "rms_rad": r.rms,
+                    "cost_start": r.cost_start,
+                    "cost": r.cost,
+                    "parameters": parameters,
+                    "warnings": r.warnings,
+                    "rmse_fitted_logs": self.in_sample_refined.iter().map(rmse_json).collect::<Vec<_>>(),
+                })
+            }),
             "status_counts": {
                 "fitted": f.status.iter().filter(|s| **s == Status::Fitted).count(),
                 "fixed": f.status.iter().filter(|s| **s == Status::Fixed).count(),

@@ -283,6 +283,92 @@ fn median(v: &mut [f64]) -> f64 {
 /// few rows), stamps too uneven for the cut-off, or no samples left after
 /// the trims.
 pub fn prepare(log: &Log, known: &Known, pre: &Preprocess) -> Result<Prepared, RigError> {
+    let m = smooth_log(log, pre)?;
+    let at_log = |message: String| RigError::Log {
+        file: log.file.clone(),
+        line: None,
+        message,
+    };
+    let smooth = |x: &[f64]| m.filter.filtfilt(x).map_err(|e| at_log(e.to_string()));
+    let (q, qd, qdd) = (&m.q, &m.qd, &m.qdd);
+    let n = m.signals.t.len();
+    let tau = [smooth(&m.signals.tau[0])?, smooth(&m.signals.tau[1])?];
+    // The regressor, then each of its 18 columns through the filter.
+    let raw: Vec<[[f64; 9]; 2]> = (0..n)
+        .map(|k| {
+            regressor(
+                known,
+                [q[0][k], q[1][k]],
+                [qd[0][k], qd[1][k]],
+                [qdd[0][k], qdd[1][k]],
+            )
+        })
+        .collect();
+    let mut y = raw.clone();
+    for e in 0..2 {
+        for j in 0..9 {
+            let col: Vec<f64> = raw.iter().map(|r| r[e][j]).collect();
+            if col.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            for (k, v) in smooth(&col)?.into_iter().enumerate() {
+                y[k][e][j] = v;
+            }
+        }
+    }
+    let keep = &m.keep;
+    fn pick<T: Copy>(x: &[T], keep: &[bool]) -> Vec<T> {
+        x.iter()
+            .zip(keep)
+            .filter(|(_, k)| **k)
+            .map(|(v, _)| *v)
+            .collect()
+    }
+    let t = pick(&m.signals.t, keep);
+    Ok(Prepared {
+        file: log.file.clone(),
+        columns: m.signals.used.clone(),
+        known: *known,
+        rate: m.rate,
+        cutoff: pre.cutoff,
+        trim: m.trim,
+        rows: n,
+        gaps: m.gaps,
+        t,
+        q: [pick(&q[0], keep), pick(&q[1], keep)],
+        qd: [pick(&qd[0], keep), pick(&qd[1], keep)],
+        qdd: [pick(&qdd[0], keep), pick(&qdd[1], keep)],
+        y: pick(&y, keep),
+        tau: [pick(&tau[0], keep), pick(&tau[1], keep)],
+    })
+}
+
+/// A log's motion low-passed and differentiated on its whole grid (the
+/// first half of [`prepare`]), with the samples a fit keeps marked.
+#[derive(Debug, Clone)]
+pub(crate) struct Smoothed {
+    /// The log's signals, as logged.
+    pub signals: crate::log::Signals,
+    /// The filter.
+    pub filter: Butterworth,
+    /// The log's mean rate, Hz.
+    pub rate: f64,
+    /// Filtered angles, their derivatives and second derivatives, at every
+    /// row.
+    pub q: [Vec<f64>; 2],
+    pub qd: [Vec<f64>; 2],
+    pub qdd: [Vec<f64>; 2],
+    /// The seconds left out at each end and about each gap.
+    pub trim: f64,
+    /// The gaps in the stamps.
+    pub gaps: usize,
+    /// Rows outside the filter's transient at the ends and about the gaps.
+    pub keep: Vec<bool>,
+}
+
+/// The filtering, differentiation and trims of [`prepare`], on the whole
+/// grid.
+pub(crate) fn smooth_log(log: &Log, pre: &Preprocess) -> Result<Smoothed, RigError> {
     let s = log.signals(pre.torque)?;
     let at_log = |message: String| RigError::Log {
         file: log.file.clone(),
@@ -319,30 +405,6 @@ pub fn prepare(log: &Log, known: &Known, pre: &Preprocess) -> Result<Prepared, R
     let q = [smooth(&s.q[0])?, smooth(&s.q[1])?];
     let qd = [diff(&q[0])?, diff(&q[1])?];
     let qdd = [diff(&qd[0])?, diff(&qd[1])?];
-    let tau = [smooth(&s.tau[0])?, smooth(&s.tau[1])?];
-    // The regressor, then each of its 18 columns through the filter.
-    let raw: Vec<[[f64; 9]; 2]> = (0..n)
-        .map(|k| {
-            regressor(
-                known,
-                [q[0][k], q[1][k]],
-                [qd[0][k], qd[1][k]],
-                [qdd[0][k], qdd[1][k]],
-            )
-        })
-        .collect();
-    let mut y = raw.clone();
-    for e in 0..2 {
-        for j in 0..9 {
-            let col: Vec<f64> = raw.iter().map(|r| r[e][j]).collect();
-            if col.iter().all(|v| *v == 0.0) {
-                continue;
-            }
-            for (k, v) in smooth(&col)?.into_iter().enumerate() {
-                y[k][e][j] = v;
-            }
-        }
-    }
     let trim = match pre.trim {
         Some(t) if t.is_finite() && t >= 0.0 => t,
         Some(t) => {
@@ -370,15 +432,7 @@ pub fn prepare(log: &Log, known: &Known, pre: &Preprocess) -> Result<Prepared, R
             }
         }
     }
-    fn pick<T: Copy>(x: &[T], keep: &[bool]) -> Vec<T> {
-        x.iter()
-            .zip(keep)
-            .filter(|(_, k)| **k)
-            .map(|(v, _)| *v)
-            .collect()
-    }
-    let t = pick(&s.t, &keep);
-    if t.is_empty() {
+    if !keep.iter().any(|k| *k) {
         return Err(at_log(format!(
             "no samples are left once the filter's transient ({trim} s) is left out at the ends \
              of its {} s and around its {gaps} gap(s) in the time stamps: a fit needs a longer \
@@ -386,21 +440,16 @@ pub fn prepare(log: &Log, known: &Known, pre: &Preprocess) -> Result<Prepared, R
             t1 - t0
         )));
     }
-    Ok(Prepared {
-        file: log.file.clone(),
-        columns: s.used.clone(),
-        known: *known,
+    Ok(Smoothed {
+        signals: s,
+        filter,
         rate,
-        cutoff: pre.cutoff,
+        q,
+        qd,
+        qdd,
         trim,
-        rows: n,
         gaps,
-        t,
-        q: [pick(&q[0], &keep), pick(&q[1], &keep)],
-        qd: [pick(&qd[0], &keep), pick(&qd[1], &keep)],
-        qdd: [pick(&qdd[0], &keep), pick(&qdd[1], &keep)],
-        y: pick(&y, &keep),
-        tau: [pick(&tau[0], &keep), pick(&tau[1], &keep)],
+        keep,
     })
 }
 

@@ -10,13 +10,15 @@
 //! error windows). [`identify`] fits the parameters a recording can determine (least squares on the dynamics
 //! written linear in its base parameters), from angles and torques
 //! low-passed without phase lag and differentiated on the log's own time
-//! stamps ([`filter`]).
+//! stamps ([`filter`]), and [`refine`] adjusts them to reproduce the logs'
+//! motion (output error by multiple shooting, Levenberg–Marquardt).
 
 pub mod error;
 pub mod filter;
 pub mod identify;
 pub mod log;
 pub mod params;
+pub mod refine;
 pub mod replay;
 
 pub use error::RigError;
