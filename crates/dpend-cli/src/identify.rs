@@ -267,7 +267,12 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
                 .iter()
                 .map(|l| shooting(l, &pre, prior.torque_limits(), &o))
                 .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| UsageError(format!("--refine output-error: {e}")))?;
+                .map_err(|e| {
+                    UsageError(format!(
+                        "--refine output-error --segment {}: {e}",
+                        args.segment.as_deref().unwrap_or("1")
+                    ))
+                })?;
             let r = refine_output_error(&segs, &data, &result.theta, &fix, &prior, &o)
                 .map_err(|e| UsageError(format!("--refine output-error: {e}")))?;
             let p = fitted_params(&r.theta, &prior).map_err(usage_of)?;
@@ -378,7 +383,7 @@ fn refined_header(header: &str, o: &RefineOptions, r: &Refined) -> String {
         if line.starts_with("  (") {
             h.push_str(&format!(
                 "  then refined by output error: {} segment(s) of {}, {} starts, torque weight {} \
-                 rad/(N m); replay RMS on the fitted logs {} → {} (q1), {} → {} (q2) rad\n",
+                 rad/(N m); replay RMS over the segments {} → {} (q1), {} → {} (q2) rad\n",
                 r.segments,
                 segment_name(o.segment),
                 o.start.name(),
@@ -408,7 +413,7 @@ fn refined_header(header: &str, o: &RefineOptions, r: &Refined) -> String {
 
 fn segment_name(s: f64) -> String {
     if s.is_finite() {
-        format!("{} s", sig(s))
+        format!("{s} s")
     } else {
         "the whole record".into()
     }

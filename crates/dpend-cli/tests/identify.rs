@@ -249,3 +249,156 @@ fn bad_input_exits_2_and_writes_nothing() {
         .assert()
         .code(2);
 }
+
+/// `--refine output-error`: the report holds the equation-error and the
+/// refined estimates with their standard errors and both validations; the
+/// file holds the refined parameters and says so.
+#[test]
+fn refine_output_error_reports_both_fits_and_writes_the_refined_one() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("refined.yml");
+    let assert = dpend()
+        .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+        .arg(&out)
+        .args(["--validate", &traj(0), "--refine", "output-error"])
+        .args(["--format", "json", "--quiet"])
+        .assert()
+        .success()
+        .stderr(predicate::str::is_empty());
+    let v: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).expect("json");
+    let r = &v["refined"];
+    assert_eq!(r["method"], "output-error");
+    assert_eq!(r["segment_s"].as_f64(), Some(1.0));
+    assert_eq!(r["segment_start"], "filtered");
+    assert_eq!(r["converged"], true);
+    assert_eq!(r["segments"].as_u64(), Some(10));
+    let params = r["parameters"].as_array().expect("parameters");
+    assert_eq!(params.len(), 9);
+    for p in params {
+        match p["status"].as_str() {
+            Some("fitted") => assert!(p["std_error"].as_f64().expect("se") > 0.0, "{p}"),
+            Some("at-bound") => assert!(p["std_error"].is_null()),
+            s => panic!("{s:?}"),
+        }
+    }
+    // In sample, the replay error over the segments falls.
+    let (a, b) = (&r["rms_rad_start"], &r["rms_rad"]);
+    for j in 0..2 {
+        assert!(b[j].as_f64().expect("rms") < a[j].as_f64().expect("rms"));
+    }
+    // The validation of both: the refined replay of trajectory_00 is below
+    // the equation-error fit's, and (q1) still above the rig's file's.
+    let val = &v["validation"][0];
+    let rms = |k: &str, j: usize| val[k]["rms_rad"][j].as_f64().expect("replay rms");
+    assert!((rms("replay_refined", 0) - 0.0869).abs() < 1.5e-3, "{val}");
+    assert!((rms("replay_refined", 1) - 0.1130).abs() < 1.5e-3, "{val}");
+    assert!(rms("replay_refined", 0) < rms("replay", 0));
+    assert!(rms("replay_refined", 0) > rms("replay_prior", 0));
+    assert!(val["rmse_refined"]["total"].as_f64().expect("rmse") > 0.0);
+    // The file: the refined estimates, through the prior's masses.
+    let rig = dpend_rig::read_params(&out).expect("reads back");
+    let mr2 = params[4]["estimate"].as_f64().expect("mr2");
+    assert!((rig.m2 * rig.r2 - mr2).abs() <= 1e-15 * mr2);
+    let eq_mr2 = v["parameters"][4]["estimate"].as_f64().expect("mr2");
+    assert!((mr2 - eq_mr2).abs() > 1e-4, "{mr2} {eq_mr2}");
+    let text = std::fs::read_to_string(&out).expect("file");
+    assert!(
+        text.contains("#   then refined by output error: 10 segment(s) of 1 s, filtered starts"),
+        "{text}"
+    );
+}
+
+/// The text report with the refinement (a short run: three iterations of
+/// the plain output-error fit).
+#[test]
+fn refine_text_report_shows_both_estimates() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("refined.yml");
+    let assert = dpend()
+        .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+        .arg(&out)
+        .args(["--validate", &traj(0), "--refine", "output-error"])
+        .args(["--segment", "whole", "--segment-start", "measured"])
+        .args(["--max-iterations", "3", "--torque-weight", "0.3"])
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("refined by output error"));
+    let report = String::from_utf8(assert.get_output().stdout.clone()).expect("utf8");
+    for what in [
+        "output-error refinement: 1 segment(s) of the whole record, measured starts, torque \
+         weight 0.3",
+        "3 iterations, not converged",
+        "stopped after 3 iterations",
+        "the file holds the refined parameters",
+        "fitted (eq. error)",
+    ] {
+        assert!(report.contains(what), "{what}: {report}");
+    }
+    // Both validations side by side, three columns each.
+    let replay = report
+        .lines()
+        .skip_while(|l| !l.starts_with("replay error"))
+        .find(|l| l.contains("trajectory_00.csv"))
+        .expect("replay row");
+    assert_eq!(replay.split_whitespace().count(), 7, "{replay}");
+}
+
+/// The refinement's flags: bad values are usage errors naming the flag and
+/// its range; without `--refine output-error` they are refused.
+#[test]
+fn refine_flags_are_checked() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("fitted.yml");
+    for (extra, what) in [
+        (
+            vec!["--refine", "output-error", "--segment", "0"],
+            "--segment 0",
+        ),
+        (
+            vec!["--refine", "output-error", "--segment", "-1"],
+            "number of seconds > 0",
+        ),
+        (
+            vec!["--refine", "output-error", "--segment", "soon"],
+            "or `whole`",
+        ),
+        (
+            vec!["--refine", "output-error", "--segment", "0.001"],
+            "at least 5 rows",
+        ),
+        (
+            vec!["--refine", "output-error", "--torque-weight", "-1"],
+            "--torque-weight -1",
+        ),
+        (
+            vec!["--refine", "output-error", "--torque-weight", "inf"],
+            "finite number >= 0",
+        ),
+        (
+            vec!["--refine", "output-error", "--max-iterations", "0"],
+            "1 to 100000",
+        ),
+        (
+            vec!["--segment", "1"],
+            "--segment only apply with --refine output-error",
+        ),
+        (
+            vec!["--segment-start", "free", "--torque-weight", "1"],
+            "--segment-start, --torque-weight only apply",
+        ),
+        (vec!["--refine", "sideways"], "sideways"),
+        (
+            vec!["--refine", "output-error", "--segment-start", "later"],
+            "later",
+        ),
+    ] {
+        dpend()
+            .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+            .arg(&out)
+            .args(&extra)
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains(what));
+        assert!(!out.exists(), "{extra:?}");
+    }
+}

@@ -772,3 +772,384 @@ fn replay_validation_of_the_fit_and_the_file_on_trajectory_00() {
         "{r:?}"
     );
 }
+
+// ---------------------------------------------------------------------
+// The output-error refinement (dpend_rig::refine).
+
+use dpend_rig::refine::{refine_output_error, shooting, JointModel, RefineOptions, SegmentStart};
+
+/// The replay RMS per joint of `theta` on `log` through the refinement's
+/// own simulator (whole record, the log's first row as the start).
+fn joint_replay(log: &Log, theta: &[f64; 9], prior: &RigParams) -> [f64; 2] {
+    let whole = RefineOptions {
+        segment: f64::INFINITY,
+        start: SegmentStart::Measured,
+        ..RefineOptions::default()
+    };
+    let sh = shooting(log, &Preprocess::default(), prior.torque_limits(), &whole).unwrap();
+    let s = sh.segments[0];
+    assert_eq!((s.first, s.end), (0, sh.t.len()));
+    let m = JointModel {
+        theta: *theta,
+        known: Known::of(prior),
+        offset: [0.0; 2],
+    };
+    let mut r = Vec::new();
+    assert!(m.residuals(&sh, s.first, s.end, s.start, &mut r));
+    let n = (r.len() / 2) as f64;
+    [0, 1].map(|j| (r.iter().skip(j).step_by(2).map(|e| e * e).sum::<f64>() / n).sqrt())
+}
+
+/// The refinement's simulator (joint coordinates, base parameters) is the
+/// model `dpend replay` integrates (absolute angles, canonical momenta):
+/// the same RK4 on the same grid in other variables, so the whole-record
+/// errors agree to the RK4's discretisation error.
+#[test]
+fn the_refinements_simulator_is_the_replays_model() {
+    let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
+    for name in ["trajectory_00", "trajectory_01"] {
+        let log = Log::read(&repo(&format!("data/dfki/{name}.csv"))).unwrap();
+        let want = dpend_rig::identify::replay_validation(&log, &prior, TorqueSource::Measured)
+            .unwrap()
+            .rms;
+        let got = joint_replay(&log, &base_parameters(&prior), &prior);
+        eprintln!("{name}: replay {want:?}, joint-space {got:?}");
+        for j in 0..2 {
+            assert!(
+                (got[j] - want[j]).abs() < 1e-6,
+                "{name} q{}: {got:?} {want:?}",
+                j + 1
+            );
+        }
+    }
+}
+
+/// A synthetic log whose torques act as a zero-order hold on its stamps
+/// (as a rig's motor controller applies each command until the next): the
+/// multi-sine torques of [`synthetic_log`] at the jittered stamps (with its
+/// gap) held through each interval, the motion integrated by `dpend
+/// replay`'s adaptive Dormand–Prince at 1e-11 from rest, then the noise of
+/// [`synthetic_log`] on the logged angles and torques.
+fn synthetic_zoh_log(rig: &RigParams, seed: u64, t_end: f64) -> String {
+    let w = std::f64::consts::TAU;
+    let mut rng = Rng(seed);
+    let mut t = Vec::new();
+    let mut k = 0usize;
+    loop {
+        if k == 1500 {
+            k += 6;
+        }
+        let tk = 0.002 * k as f64 + rng.uniform(-2e-4, 2e-4);
+        if tk > t_end {
+            break;
+        }
+        t.push(tk.max(0.0));
+        k += 1;
+    }
+    let tau: [Vec<f64>; 2] = [
+        t.iter()
+            .map(|&t| {
+                0.5 * (w * 0.45 * t).sin()
+                    + 0.35 * (w * 1.3 * t + 1.0).sin()
+                    + 0.25 * (w * 2.2 * t + 2.0).sin()
+            })
+            .collect(),
+        t.iter()
+            .map(|&t| {
+                0.3 * (w * 0.8 * t + 0.5).sin()
+                    + 0.2 * (w * 1.7 * t + 1.5).sin()
+                    + 0.12 * (w * 2.9 * t).sin()
+            })
+            .collect(),
+    ];
+    let n = t.len();
+    let signals = dpend_rig::Signals {
+        t: t.clone(),
+        q: [vec![0.0; n], vec![0.0; n]],
+        v: [vec![0.0; n], vec![0.0; n]],
+        tau: tau.clone(),
+        used: ["time", "pos1", "pos2", "vel1", "vel2", "tau1", "tau2"].map(String::from),
+    };
+    let opts = dpend_rig::ReplayOptions {
+        method: dpend_rig::Method::Dopri5 {
+            rtol: 1e-11,
+            atol: 1e-11,
+        },
+        ..dpend_rig::ReplayOptions::default()
+    };
+    let r = dpend_rig::replay_signals(rig, &signals, "synthetic", &opts).unwrap();
+    let rows: Vec<[f64; 7]> = (0..n)
+        .map(|k| {
+            [
+                t[k],
+                r.sim[0][k] + 6e-5 * rng.normal(),
+                r.sim[1][k] + 6e-5 * rng.normal(),
+                r.sim[2][k],
+                r.sim[3][k],
+                tau[0][k] + 0.01 * rng.normal(),
+                tau[1][k] + 0.01 * rng.normal(),
+            ]
+        })
+        .collect();
+    plain_log(&rows)
+}
+
+/// On a log dpend made from known parameters, the torques acting as a
+/// zero-order hold as the replay takes them, the refinement recovers them
+/// at least as well as the equation-error fit it starts from, and its
+/// replay error falls to that of the true parameters (the noise of the
+/// logged angles and torques); held parameters stay held.
+#[test]
+fn output_error_refinement_recovers_a_synthetic_rig() {
+    let rig = other_rig();
+    let text = synthetic_zoh_log(&rig, 11, 12.0);
+    let log = Log::parse(&text, "synthetic.csv").unwrap();
+    let pre = Preprocess {
+        cutoff: 10.0,
+        ..Preprocess::default()
+    };
+    let known = Known::of(&rig);
+    let data = prepare(&log, &known, &pre).unwrap();
+    let ls = fit(std::slice::from_ref(&data), &[]).unwrap();
+    let truth = base_parameters(&rig);
+    let opts = RefineOptions::default();
+    let sh = shooting(&log, &pre, rig.torque_limits(), &opts).unwrap();
+    // Twelve 1 s segments; the first starts after the filter's transient,
+    // the one with the gap (at 3 s) after the transient about it.
+    assert_eq!(sh.segments.len(), 12);
+    let trim = data.trim;
+    assert!(sh.t[sh.segments[0].first] >= sh.t[0] + trim);
+    let gap_start = sh.t[sh.segments[3].first];
+    assert!(gap_start > 3.012 + trim, "{gap_start}");
+    let r = refine_output_error(&[sh], &[], &ls.theta, &[], &rig, &opts).unwrap();
+    assert!(r.converged, "{:?}", r.warnings);
+    let rel = |t: &[f64; 9], j: usize| (t[j] / truth[j] - 1.0).abs();
+    let mut worst = [0.0f64; 2];
+    for j in 0..9 {
+        eprintln!(
+            "{:4} truth {:12.6e}  LS {:12.6e} ({:.2e})  refined {:12.6e} ({:.2e}) ± {:.1e}",
+            BASE_KEYS[j],
+            truth[j],
+            ls.theta[j],
+            rel(&ls.theta, j),
+            r.theta[j],
+            rel(&r.theta, j),
+            r.std_error[j].unwrap()
+        );
+        assert_eq!(r.status[j], Status::Fitted);
+        worst[0] = worst[0].max(rel(&ls.theta, j));
+        worst[1] = worst[1].max(rel(&r.theta, j));
+    }
+    eprintln!(
+        "worst relative error: LS {:.3e}, refined {:.3e}",
+        worst[0], worst[1]
+    );
+    assert!(worst[1] <= worst[0], "{worst:?}");
+    assert!(worst[1] < 0.02, "{worst:?}");
+    // The replay error over the whole record, from the first row.
+    let truth_rms = joint_replay(&log, &truth, &rig);
+    let ls_rms = joint_replay(&log, &ls.theta, &rig);
+    let r_rms = joint_replay(&log, &r.theta, &rig);
+    eprintln!("replay RMS: truth {truth_rms:?}, LS {ls_rms:?}, refined {r_rms:?}");
+    for j in 0..2 {
+        assert!(
+            r_rms[j] <= 1.5 * truth_rms[j] + 1e-4,
+            "q{}: {r_rms:?} vs {truth_rms:?}",
+            j + 1
+        );
+        assert!(r_rms[j] < ls_rms[j], "q{}: {r_rms:?} vs {ls_rms:?}", j + 1);
+    }
+    // Over the segments, the objective falls from the equation-error
+    // estimate's to the true parameters' (what the noise leaves: the torque
+    // noise driving the replay, the filtered starts' error), 0.56 and 0.41
+    // of the equation-error estimate's here.
+    let sh = shooting(&log, &pre, rig.torque_limits(), &opts).unwrap();
+    let at_truth = refine_output_error(
+        &[sh],
+        &[],
+        &truth,
+        &[],
+        &rig,
+        &RefineOptions {
+            max_iterations: 1,
+            ..opts
+        },
+    )
+    .unwrap();
+    eprintln!(
+        "over the segments: LS {:?}, refined {:?}, truth {:?}",
+        r.rms_start, r.rms, at_truth.rms_start
+    );
+    for j in 0..2 {
+        assert!(r.rms[j] <= at_truth.rms_start[j], "q{}", j + 1);
+        assert!(r.rms[j] < 0.6 * r.rms_start[j], "q{}", j + 1);
+    }
+    // Held parameters stay held; the rest is refined as before.
+    let fix = parse_fix("b1=0.02,cf2=0.03").unwrap();
+    let sh = shooting(&log, &pre, rig.torque_limits(), &opts).unwrap();
+    let h = refine_output_error(&[sh], &[], &ls.theta, &fix, &rig, &opts).unwrap();
+    assert_eq!((h.theta[5], h.theta[8]), (0.02, 0.03));
+    assert_eq!((h.status[5], h.status[8]), (Status::Fixed, Status::Fixed));
+    assert!(h.std_error[5].is_none() && h.std_error[8].is_none());
+    for j in [0, 1, 3, 4] {
+        assert!(rel(&h.theta, j) < 0.02, "{}", BASE_KEYS[j]);
+    }
+}
+
+/// Bad options are refused naming the option and its range.
+#[test]
+fn refinement_options_are_checked() {
+    let rig = other_rig();
+    let log = Log::parse(&synthetic_log(&rig, 5, 3.0), "s.csv").unwrap();
+    let pre = Preprocess::default();
+    let e = |o: RefineOptions| {
+        shooting(&log, &pre, rig.torque_limits(), &o)
+            .unwrap_err()
+            .to_string()
+    };
+    let d = RefineOptions::default();
+    for (o, what) in [
+        (RefineOptions { segment: 0.0, ..d }, "segment 0 s"),
+        (
+            RefineOptions {
+                segment: f64::NAN,
+                ..d
+            },
+            "must be a number of seconds > 0",
+        ),
+        (
+            RefineOptions {
+                segment: 0.004,
+                ..d
+            },
+            "at least 5 rows",
+        ),
+        (
+            RefineOptions {
+                torque_weight: -1.0,
+                ..d
+            },
+            "torque weight -1",
+        ),
+        (
+            RefineOptions {
+                max_iterations: 0,
+                ..d
+            },
+            "at least 1 iteration",
+        ),
+        (
+            RefineOptions {
+                tolerance: 1.0,
+                ..d
+            },
+            "(0, 1)",
+        ),
+    ] {
+        let msg = e(o);
+        assert!(msg.contains(what), "{what}: {msg}");
+    }
+    // A start that is no valid rig is refused, not iterated from.
+    let sh = shooting(&log, &pre, rig.torque_limits(), &d).unwrap();
+    let mut bad = base_parameters(&rig);
+    bad[1] = -0.1;
+    let msg = refine_output_error(&[sh], &[], &bad, &[], &rig, &d)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("not a valid rig"), "{msg}");
+}
+
+/// Fitted on one DFKI recording, refined at the defaults (1 s segments from
+/// the filtered state), replayed on the other: the numbers of
+/// docs/identification.md. The replay target (no larger an error than the
+/// rig's file, 0.0846 and 0.1140 rad on trajectory_00) is met for q2 and
+/// missed for q1 by 3 %; the other way round (fitted on trajectory_00) it is
+/// missed by far. If a better method meets it, this test fails: update it
+/// and the documented numbers.
+#[test]
+fn output_error_refinement_on_the_dfki_recordings() {
+    let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
+    let known = Known::of(&prior);
+    let pre = Preprocess::default();
+    let read = |k: usize| Log::read(&repo(&format!("data/dfki/trajectory_0{k}.csv"))).unwrap();
+    let (log0, log1) = (read(0), read(1));
+    let (d0, d1) = (
+        prepare(&log0, &known, &pre).unwrap(),
+        prepare(&log1, &known, &pre).unwrap(),
+    );
+    let replay = |log: &Log, theta: &[f64; 9]| {
+        let p = fitted_params(theta, &prior).unwrap();
+        dpend_rig::identify::replay_validation(log, &p, TorqueSource::Measured)
+            .unwrap()
+            .rms
+    };
+    let file = base_parameters(&prior);
+    let file_on_0 = replay(&log0, &file);
+    let file_on_1 = replay(&log1, &file);
+    let refine = |log: &Log, d: &dpend_rig::identify::Prepared, o: RefineOptions| {
+        let ls = fit(std::slice::from_ref(d), &[]).unwrap();
+        let sh = shooting(log, &pre, prior.torque_limits(), &o).unwrap();
+        refine_output_error(&[sh], std::slice::from_ref(d), &ls.theta, &[], &prior, &o).unwrap()
+    };
+    let near = |got: [f64; 2], want: [f64; 2], what: &str| {
+        eprintln!("{what}: {got:?} (documented {want:?})");
+        for j in 0..2 {
+            assert!(
+                (got[j] - want[j]).abs() < 1.5e-3,
+                "{what} q{}: {got:?}",
+                j + 1
+            );
+        }
+    };
+    // Fitted on trajectory_01, the defaults.
+    let r = refine(&log1, &d1, RefineOptions::default());
+    assert!(r.converged);
+    let on0 = replay(&log0, &r.theta);
+    near(on0, [0.0869, 0.1130], "fitted on 01, replayed on 00");
+    assert!(
+        on0[0] > file_on_0[0],
+        "the target would be met for q1: {on0:?}"
+    );
+    assert!(on0[1] < file_on_0[1], "{on0:?} vs {file_on_0:?}");
+    // Better than the equation-error fit's 0.0966, 0.1412, and the torque
+    // RMSE on trajectory_00 worse than the equation-error fit's 0.137.
+    let t0 = torque_rmse(&d0, &r.theta).total;
+    assert!((t0 - 0.173).abs() < 2e-3, "{t0}");
+    // With the torque equations weighted in (0.3 rad per N m): closest.
+    let w = refine(
+        &log1,
+        &d1,
+        RefineOptions {
+            torque_weight: 0.3,
+            ..RefineOptions::default()
+        },
+    );
+    let on0w = replay(&log0, &w.theta);
+    near(
+        on0w,
+        [0.0855, 0.1133],
+        "fitted on 01 with torque weight 0.3, on 00",
+    );
+    assert!(on0w[0] > file_on_0[0] && on0w[1] < file_on_0[1]);
+    // Fitted on trajectory_00: the plain output-error fit from free starts
+    // (its best setting) still replays trajectory_01 far worse than the file.
+    let f = refine(
+        &log0,
+        &d0,
+        RefineOptions {
+            segment: f64::INFINITY,
+            start: SegmentStart::Free,
+            ..RefineOptions::default()
+        },
+    );
+    let on1 = replay(&log1, &f.theta);
+    near(
+        on1,
+        [0.1192, 0.0923],
+        "fitted on 00 (whole record, free start), on 01",
+    );
+    assert!(
+        on1[0] > 1.5 * file_on_1[0] && on1[1] > 1.2 * file_on_1[1],
+        "{on1:?} vs {file_on_1:?}"
+    );
+}
