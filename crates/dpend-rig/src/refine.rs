@@ -43,6 +43,29 @@
 //! segments' starts: they take the residuals as independent, which replay
 //! residuals (mostly model error, correlated over seconds) are not, so they
 //! understate the uncertainty.
+//!
+//! ```
+//! use dpend_rig::identify::{base_parameters, Known, Preprocess};
+//! use dpend_rig::refine::{shooting, JointModel, RefineOptions};
+//! use dpend_rig::Log;
+//! let rig = dpend_models::RigParams::dfki_c0();
+//! // 2 s of the rig hanging still under no torque, at 500 Hz.
+//! let mut csv = String::from("time,pos1,pos2,vel1,vel2,tau1,tau2\n");
+//! for k in 0..1000 {
+//!     csv.push_str(&format!("{},0,0,0,0,0,0\n", k as f64 * 0.002));
+//! }
+//! let log = Log::parse(&csv, "still.csv")?;
+//! let opts = RefineOptions { segment: 0.5, ..RefineOptions::default() };
+//! let sh = shooting(&log, &Preprocess::default(), rig.torque_limits(), &opts)?;
+//! // Filtered starts: the segments that begin within the filter's
+//! // transient (0.59 s at each end) start after it, or not at all.
+//! assert_eq!(sh.segments.len(), 2);
+//! let m = JointModel { theta: base_parameters(&rig), known: Known::of(&rig), offset: [0.0; 2] };
+//! let (s, mut r) = (sh.segments[0], Vec::new());
+//! assert!(m.residuals(&sh, s.first, s.end, s.start, &mut r));
+//! assert!(r.iter().all(|e| *e == 0.0)); // it stays put
+//! # Ok::<(), dpend_rig::RigError>(())
+//! ```
 
 use crate::error::RigError;
 use crate::identify::{
