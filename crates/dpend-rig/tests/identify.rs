@@ -816,7 +816,7 @@ fn the_refinements_simulator_is_the_replays_model() {
         eprintln!("{name}: replay {want:?}, joint-space {got:?}");
         for j in 0..2 {
             assert!(
-                (got[j] - want[j]).abs() < 1e-6,
+                (got[j] - want[j]).abs() < 1e-7,
                 "{name} q{}: {got:?} {want:?}",
                 j + 1
             );
