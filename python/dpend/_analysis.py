@@ -11,13 +11,16 @@ from . import _native
 __all__ = [
     "Classification",
     "EQUILIBRIA",
+    "FlowOrbit",
     "IndicatorResult",
+    "NearReturnSearch",
     "OrbitFamily",
     "PeriodicOrbit",
     "ZeroOneResult",
     "continue_orbit",
     "indicators",
     "periodic_orbit",
+    "periodic_orbit_flow",
     "search_periodic_orbits",
     "zero_one_test",
     "Linearization",
@@ -34,6 +37,7 @@ __all__ = [
     "linearize_all",
     "linerr",
     "lyapunov",
+    "near_return_orbits",
     "poincare",
     "poincare_map",
     "power_spectrum",
@@ -257,6 +261,37 @@ class OrbitFamily(_Result):
     """
 
 
+class FlowOrbit(_Result):
+    """A periodic orbit found on the flow (`dpend.periodic_orbit_flow`,
+    `dpend.near_return_orbits`).
+
+    Fields: `state` (4,), `energy` (J), `period` (s), `section_returns`
+    (rising crossings of θ2 = 0 per period; 0 off the section),
+    `monodromy` (4, 4), `eigenvalues` (4,) complex (largest modulus first),
+    `multipliers` (2,) complex (λ, 1/λ), `trace` (tr Φ − 2), `stability`,
+    `residual`, `iterations`, `velocities`; from `dpend.periodic_orbit_flow`
+    with `dt`, also `t` (n,) and `y` (4, n) over one period.
+
+    Example:
+        >>> o = dpend.periodic_orbit_flow(dpend.Pendulum.point_masses(), [0.03, np.pi + 0.0176, 0, 0], 1.687)
+        >>> o.period, o.section_returns, o.stability      # off the section, hyperbolic
+    """
+
+
+class NearReturnSearch(_Result):
+    """Periodic orbits from one long orbit's near-returns (`dpend.near_return_orbits`).
+
+    Fields: `energy`, `orbits` (list of `FlowOrbit`), `found_by` (the seed
+    index of each), the seeds `seed_t` (s,), `seed_period` (s,),
+    `seed_distance` (s,), `seed_state` (4, s), and the options `duration`,
+    `dt`, `min_period`, `max_period`, `threshold`, `max_seeds`.
+
+    Example:
+        >>> r = dpend.near_return_orbits(dpend.Pendulum.point_masses(), [2.0, 2.5, 0, 0], duration=100.0)
+        >>> [(o.period, o.stability) for o in r.orbits]
+    """
+
+
 def _wraps(native):
     def deco(f):
         f.__doc__ = native.__doc__
@@ -372,3 +407,15 @@ def continue_orbit(pendulum, energy, seed, to, **options) -> OrbitFamily:
     for b in f["bifurcations"]:
         b["orbit"] = _orbit(b["orbit"])
     return f
+
+
+@_wraps(_native.periodic_orbit_flow)
+def periodic_orbit_flow(pendulum, y0, period, **options) -> FlowOrbit:
+    return FlowOrbit(_native.periodic_orbit_flow(pendulum, y0, period, **options))
+
+
+@_wraps(_native.near_return_orbits)
+def near_return_orbits(pendulum, y0, **options) -> NearReturnSearch:
+    r = NearReturnSearch(_native.near_return_orbits(pendulum, y0, **options))
+    r["orbits"] = [FlowOrbit(d) for d in r["orbits"]]
+    return r

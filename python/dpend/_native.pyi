@@ -314,6 +314,18 @@ def continue_orbit(pendulum: Pendulum, energy: float, seed: tuple[float, float],
                    method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
                    h_max: float | None = None, max_steps: int = 100_000_000,
                    velocities: bool = True) -> dict[str, Any]: ...
+def periodic_orbit_flow(pendulum: Pendulum, y0: ArrayLike, period: float, *, energy: float | None = None,
+                        tol: float | None = None, max_iterations: int = 40, t_max: float | None = None,
+                        method: _Adaptive = "dop853", rtol: float | None = None, atol: float | None = None,
+                        h_max: float | None = None, max_steps: int = 100_000_000, dt: float | None = 0.01,
+                        velocities: bool = True) -> dict[str, Any]: ...
+def near_return_orbits(pendulum: Pendulum, y0: ArrayLike, *, duration: float | None = None,
+                       dt: float | None = None, min_period: float | None = None,
+                       max_period: float | None = None, threshold: float | None = None,
+                       max_seeds: int | None = None, tol: float | None = None, max_iterations: int = 40,
+                       t_max: float | None = None, method: _Adaptive = "dop853", rtol: float | None = None,
+                       atol: float | None = None, h_max: float | None = None, max_steps: int = 100_000_000,
+                       velocities: bool = True) -> dict[str, Any]: ...
 # --- maps (dpend.map wraps this dict into a MapResult; dpend.dask.map) ---------
 
 MapAxis = tuple[str, float, float, int]

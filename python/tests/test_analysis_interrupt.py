@@ -28,6 +28,8 @@ LONG_CALLS = {
     "linerr": "dpend.linerr(p, [0.1, 0.2], t_end=1e7, dt=10.0)",
     "indicators": "dpend.indicators(p, [2.0, 2.5, 0.0, 0.0], 1e6, tau=10.0)",
     # Thousands of Newton solves on all cores.
+    # 10^6 samples x 10^4 return times: the near-return scan itself is long.
+    "near_returns": "dpend.near_return_orbits(p, [2.0, 2.5, 0.0, 0.0], duration=1e4, max_period=100.0)",
     "orbit_search": "dpend.search_periodic_orbits(p, 0.0, seed_angle=(-3, 3, 100), seed_omega=(-6, 6, 100))",
 }
 

@@ -187,3 +187,58 @@ def test_zero_one_test_on_known_series():
         dpend.zero_one_test(regular, frequencies=0)
     with pytest.raises(ValueError, match="cut"):
         dpend.zero_one_test(regular, cut=0.9)
+
+
+def test_flow_shooting_finds_an_orbit_off_the_section(unit):
+    # Lyapunov orbits about the down-up equilibrium (a saddle-centre): θ2
+    # stays near π, so θ2 = 0 is never crossed. Linear centre frequency
+    # ω² = √2 g for m = l = 1, the saddle's rate gives λ → e^{2π}.
+    w = np.sqrt(np.sqrt(2) * 9.81)
+    t_lin = 2 * np.pi / w
+    amp = 3e-3
+    o = dpend.periodic_orbit_flow(unit, [amp, np.pi + amp * (2 - np.sqrt(2)), 0.0, 0.0], t_lin)
+    assert o.section_returns == 0
+    assert o.stability == "hyperbolic"
+    assert abs(o.period - t_lin) < 1e-5 * t_lin
+    assert abs(o.multipliers[0].real / np.exp(2 * np.pi) - 1) < 1e-4
+    assert np.max(np.abs(np.angle(np.exp(1j * (o.y[1] - np.pi))))) < 0.1
+    assert _returns_to_itself(o) < 1e-8
+    assert abs(np.linalg.det(o.monodromy) - 1.0) < 1e-7
+
+
+def test_flow_shooting_agrees_with_the_section_method(unit):
+    s = dpend.periodic_orbit(unit, -20.0, (0.0, 1.0))
+    y0 = s.state + np.array([1e-3, -1e-3, 2e-3, 0.0])
+    f = dpend.periodic_orbit_flow(unit, y0, 1.01 * s.period, energy=-20.0)
+    assert abs(f.period - s.period) < 1e-10 * s.period
+    assert abs(f.trace - s.trace) < 1e-6 * max(1.0, abs(s.trace))
+    assert f.section_returns == 1
+    assert abs(unit.energy(f.state) + 20.0) < 1e-9
+
+
+def test_near_returns_of_problem_s_give_distinct_unstable_orbits(unit):
+    r = dpend.near_return_orbits(unit, [2.0, 2.5, 0.0, 0.0], duration=100.0, threshold=0.3, max_seeds=12)
+    assert len(r.orbits) >= 2
+    periods = [o.period for o in r.orbits]
+    assert len(set(np.round(periods, 8))) == len(periods)
+    for o in r.orbits:
+        assert o.stability != "elliptic"
+        assert abs(o.energy - r.energy) < 1e-9
+        assert o.residual < 1e-10
+        assert _returns_to_itself(o) < 1e-7
+    assert r.seed_state.shape == (4, len(r.seed_t))
+
+
+def test_flow_errors(unit):
+    with pytest.raises(ValueError, match="period"):
+        dpend.periodic_orbit_flow(unit, [0.1, 0.1, 0, 0], -1.0)
+    with pytest.raises(ValueError, match="theta1"):
+        dpend.periodic_orbit_flow(unit, [np.nan, 0.1, 0, 0], 1.0)
+    with pytest.raises(ValueError, match="max_seeds"):
+        dpend.near_return_orbits(unit, [2.0, 2.5, 0, 0], max_seeds=0)
+    with pytest.raises(ValueError, match="threshold"):
+        dpend.near_return_orbits(unit, [2.0, 2.5, 0, 0], threshold=-1.0)
+    with pytest.raises(ValueError, match="max_period"):
+        dpend.near_return_orbits(unit, [2.0, 2.5, 0, 0], duration=5.0, max_period=10.0)
+    with pytest.raises(dpend.IntegrationError, match="residual"):
+        dpend.periodic_orbit_flow(unit, [2.0, 2.5, 0.0, 0.0], 3.0, max_iterations=1)

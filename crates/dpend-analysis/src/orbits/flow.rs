@@ -659,7 +659,9 @@ pub fn near_returns(
         .flat_map_iter(|i| {
             let hi = kmax.min(n.saturating_sub(1 + i));
             let mut out = Vec::new();
-            if hi > kmin {
+            // Ctrl-C (dpend_ode::interrupt): the remaining samples are
+            // skipped and the error returned below.
+            if hi > kmin && !dpend_ode::interrupt::requested() {
                 let mut prev = dist(i, i + kmin - 1);
                 let mut cur = dist(i, i + kmin);
                 for k in kmin..hi {
@@ -677,6 +679,7 @@ pub fn near_returns(
             out.into_iter()
         })
         .collect();
+    dpend_ode::interrupt::check(nr.duration)?;
     cand.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut kept: Vec<(f64, usize, usize)> = Vec::new();
     for c in cand {

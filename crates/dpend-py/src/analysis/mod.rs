@@ -37,5 +37,7 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(orbits::periodic_orbit, m)?)?;
     m.add_function(wrap_pyfunction!(orbits::search_periodic_orbits, m)?)?;
     m.add_function(wrap_pyfunction!(orbits::continue_orbit, m)?)?;
+    m.add_function(wrap_pyfunction!(orbits::periodic_orbit_flow, m)?)?;
+    m.add_function(wrap_pyfunction!(orbits::near_return_orbits, m)?)?;
     Ok(())
 }

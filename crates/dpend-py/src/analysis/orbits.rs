@@ -10,8 +10,9 @@ use crate::error::value_error;
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::analysis::orbits::{
-    continue_orbit as run_continue, find_periodic_orbit, search_periodic_orbits as run_search,
-    Continuation, OrbitOptions, PeriodicOrbit,
+    continue_orbit as run_continue, find_periodic_orbit, find_periodic_orbit_flow,
+    search_near_returns, search_periodic_orbits as run_search, Continuation, FlowOptions,
+    FlowOrbit, NearReturn, NearReturns, OrbitOptions, PeriodicOrbit,
 };
 use dpend::analysis::{AnalysisError, Integrator};
 use dpend::models::Pendulum;
@@ -431,5 +432,316 @@ pub fn continue_orbit<'py>(
     d.set_item("to", to)?;
     d.set_item("step", cont.step)?;
     d.set_item("max_step", cont.max_step)?;
+    Ok(d)
+}
+
+/// The flow-shooting options from the bindings' arguments.
+#[allow(clippy::too_many_arguments)]
+fn flow_options(
+    tol: Option<f64>,
+    max_iterations: i64,
+    t_max: Option<f64>,
+    method: &str,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    h_max: Option<f64>,
+    max_steps: i64,
+) -> PyResult<FlowOptions> {
+    let o = options(
+        1,
+        tol,
+        max_iterations,
+        t_max,
+        method,
+        rtol,
+        atol,
+        h_max,
+        max_steps,
+    )?;
+    Ok(FlowOptions {
+        tol: o.tol,
+        max_iterations: o.max_iterations,
+        t_max: o.t_max,
+        integrator: o.integrator,
+    })
+}
+
+/// A flow orbit as a dict (with its trajectory when given).
+fn flow_dict<'py>(
+    py: Python<'py>,
+    p: &PyPendulum,
+    o: &FlowOrbit,
+    samples: Option<&[(f64, [f64; 4])]>,
+    velocities: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item(
+        "state",
+        PyArray1::from_slice(py, &out_state(p, &o.state, velocities)),
+    )?;
+    d.set_item("energy", o.energy)?;
+    d.set_item("period", o.period)?;
+    d.set_item("section_returns", o.section_returns)?;
+    d.set_item("monodromy", matrix(py, &o.monodromy, 4)?)?;
+    let c = |v: &[(f64, f64)]| -> Vec<Complex64> {
+        v.iter().map(|(re, im)| Complex64::new(*re, *im)).collect()
+    };
+    d.set_item("eigenvalues", PyArray1::from_vec(py, c(&o.eigenvalues)))?;
+    d.set_item("multipliers", PyArray1::from_vec(py, c(&o.multipliers)))?;
+    d.set_item("trace", o.trace)?;
+    d.set_item("stability", o.stability.name())?;
+    d.set_item("residual", o.residual)?;
+    d.set_item("iterations", o.iterations)?;
+    d.set_item("velocities", velocities)?;
+    if let Some(s) = samples {
+        let t: Vec<f64> = s.iter().map(|x| x.0).collect();
+        let y: Vec<[f64; 4]> = s.iter().map(|x| out_state(p, &x.1, velocities)).collect();
+        d.set_item("t", PyArray1::from_vec(py, t))?;
+        d.set_item("y", crate::convert::columns(py, &y)?)?;
+    }
+    Ok(d)
+}
+
+/// A periodic orbit near `y0` with a period near `period`, by shooting on
+/// the flow: no section needed (`dpend orbits --flow`).
+///
+/// Gauss–Newton for the start x0 and the period T together on the closing
+/// condition φ_T(x0) = x0 (angles modulo 2π), a phase condition (x0 moves
+/// orthogonally to the flow at the previous iterate) and the energy
+/// H(x0) = E, with the monodromy Φ(T) from the variational equations. It
+/// finds orbits that never cross θ2 = 0, which `dpend.periodic_orbit`
+/// cannot (the Lyapunov orbits about the down-up equilibrium).
+///
+/// Arguments:
+///     pendulum: a `dpend.Pendulum` (conservative).
+///     y0: the start guess, (θ1, θ2, ω1, ω2), or canonical with `velocities=False`.
+///     period: the period guess, s, in (0, t_max].
+///     energy: the orbit's energy, J (default: the start's).
+///     tol: Newton's tolerance on the state, in (0, 1) (1e-10).
+///     max_iterations: 1..=1000 (40).
+///     t_max: the longest period accepted, s (500).
+///     method: "dop853" (default) or "dopri5"; rtol, atol (1e-12 each),
+///         h_max, max_steps.
+///     dt: spacing of the returned trajectory over one period, s (0.01);
+///         None: no trajectory.
+///     velocities: the form of `y0`, `state` and `y`.
+///
+/// Returns a `dpend.FlowOrbit`: `state` (4,), `energy`, `period` (s),
+/// `section_returns` (rising crossings of θ2 = 0 per period; 0 for an
+/// orbit off the section), `monodromy` (4, 4), `eigenvalues` (4,) complex
+/// (largest modulus first: λ, 1, 1, 1/λ), `multipliers` (2,) complex (λ,
+/// 1/λ from tr Φ − 2), `trace` (tr Φ − 2), `stability`, `residual`,
+/// `iterations`; with `dt`, `t` (n,) and `y` (4, n).
+///
+/// Raises ValueError for bad arguments, dpend.IntegrationError when Newton
+/// does not converge (with the last residual), KeyboardInterrupt on Ctrl-C.
+///
+/// Example:
+///     >>> p = dpend.Pendulum.point_masses()
+///     >>> t_lin = 2 * np.pi / np.sqrt((2 - np.sqrt(2)) * 9.81)   # the in-phase mode
+///     >>> o = dpend.periodic_orbit_flow(p, [0.01, 0.01 * np.sqrt(2), 0, 0], t_lin)
+///     >>> o.period, o.stability
+#[pyfunction]
+#[pyo3(signature = (pendulum, y0, period, *, energy=None, tol=None, max_iterations=40,
+    t_max=None, method="dop853", rtol=None, atol=None, h_max=None, max_steps=100_000_000,
+    dt=Some(0.01), velocities=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn periodic_orbit_flow<'py>(
+    py: Python<'py>,
+    pendulum: &PyPendulum,
+    y0: &Bound<'py, PyAny>,
+    period: f64,
+    energy: Option<f64>,
+    tol: Option<f64>,
+    max_iterations: i64,
+    t_max: Option<f64>,
+    method: &str,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    h_max: Option<f64>,
+    max_steps: i64,
+    dt: Option<f64>,
+    velocities: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = *pendulum;
+    let x0 = super::common::start(py, &p, y0, velocities)?;
+    finite("period", period)?;
+    if let Some(e) = energy {
+        finite("energy", e)?;
+    }
+    let opts = flow_options(
+        tol,
+        max_iterations,
+        t_max,
+        method,
+        rtol,
+        atol,
+        h_max,
+        max_steps,
+    )?;
+    let dt = dt.map(|v| positive("dt", v)).transpose()?;
+    let (o, samples) = interruptible(
+        py,
+        move || {
+            let o = find_periodic_orbit_flow(&p.inner, x0, period, energy, &opts)?;
+            let s = match dt {
+                Some(dt) => {
+                    if o.period / dt > 5e7 {
+                        return Err(AnalysisError::InvalidOption {
+                            field: "dt",
+                            value: Num(dt).to_string(),
+                            allowed: "too small for the orbit's period: at most 5e7 samples",
+                        });
+                    }
+                    let mut out = Vec::new();
+                    opts.integrator
+                        .run_until(
+                            p.inner,
+                            0.0,
+                            o.state,
+                            o.period,
+                            &Output::Every(dt),
+                            &[],
+                            |r| {
+                                if let Record::Sample { t, y } = r {
+                                    out.push((*t, *y));
+                                }
+                                ControlFlow::Continue(())
+                            },
+                        )
+                        .map_err(AnalysisError::Ode)?;
+                    Some(out)
+                }
+                None => None,
+            };
+            Ok((o, s))
+        },
+        |py, e| super::common::analysis_as(py, e, &[("start", "y0")]),
+    )?;
+    flow_dict(py, &p, &o, samples.as_deref(), velocities)
+}
+
+/// Periodic orbits from the near-returns of one long orbit
+/// (`dpend orbits --near-returns`).
+///
+/// The orbit from `y0` is integrated for `duration` s and sampled every
+/// `dt`; where it comes back close to an earlier point (a local minimum in
+/// the return time of the scaled distance √(Δθ1² + Δθ2² + (Δω1/Ω)² +
+/// (Δω2/Ω)²), Ω = √((G1 + G2)/(J1 + J2)), below `threshold`), that point
+/// and return time seed `dpend.periodic_orbit_flow` at the long orbit's
+/// energy. The `max_seeds` closest near-returns are shot in parallel and
+/// each orbit is reported once (the same closed curve from another phase,
+/// or traversed n times, is dropped).
+///
+/// Arguments:
+///     pendulum: a `dpend.Pendulum` (conservative).
+///     y0: the long orbit's start.
+///     duration: its length, s (200); dt: its sample spacing, s (0.01;
+///         at most 10⁶ samples).
+///     min_period, max_period: the return times considered, s (0.5, 10).
+///     threshold: the largest scaled distance, > 0 (0.2).
+///     max_seeds: 1..=100000 (64).
+///     tol, max_iterations, t_max, method, rtol, atol, h_max, max_steps,
+///         velocities: as `dpend.periodic_orbit_flow` (no trajectories).
+///
+/// Returns a `dpend.NearReturnSearch`: `energy`, `orbits` (list of
+/// `dpend.FlowOrbit`), `found_by` (the seed index of each orbit), and the
+/// seeds: `seed_t` (s,) the earlier point's time, `seed_period` (s,) the
+/// return time, `seed_distance` (s,), `seed_state` (4, s).
+///
+/// Raises ValueError for bad arguments, dpend.IntegrationError when the
+/// long orbit fails, KeyboardInterrupt on Ctrl-C.
+///
+/// Example:
+///     >>> p = dpend.Pendulum.point_masses()
+///     >>> r = dpend.near_return_orbits(p, [2.0, 2.5, 0, 0], duration=100.0, max_seeds=8, threshold=0.3)
+///     >>> [(o.period, o.stability) for o in r.orbits]
+#[pyfunction]
+#[pyo3(signature = (pendulum, y0, *, duration=None, dt=None, min_period=None, max_period=None,
+    threshold=None, max_seeds=None, tol=None, max_iterations=40, t_max=None, method="dop853",
+    rtol=None, atol=None, h_max=None, max_steps=100_000_000, velocities=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn near_return_orbits<'py>(
+    py: Python<'py>,
+    pendulum: &PyPendulum,
+    y0: &Bound<'py, PyAny>,
+    duration: Option<f64>,
+    dt: Option<f64>,
+    min_period: Option<f64>,
+    max_period: Option<f64>,
+    threshold: Option<f64>,
+    max_seeds: Option<i64>,
+    tol: Option<f64>,
+    max_iterations: i64,
+    t_max: Option<f64>,
+    method: &str,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    h_max: Option<f64>,
+    max_steps: i64,
+    velocities: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = *pendulum;
+    let x0 = super::common::start(py, &p, y0, velocities)?;
+    let opts = flow_options(
+        tol,
+        max_iterations,
+        t_max,
+        method,
+        rtol,
+        atol,
+        h_max,
+        max_steps,
+    )?;
+    let d0 = NearReturns::default();
+    let max_seeds = match max_seeds {
+        Some(m) if (1..=100_000).contains(&m) => m as usize,
+        Some(m) => {
+            return Err(value_error(format!(
+                "invalid `max_seeds` = {m}: must be an integer in 1..=100000"
+            )))
+        }
+        None => d0.max_seeds,
+    };
+    let nr = NearReturns {
+        duration: duration.unwrap_or(d0.duration),
+        dt: dt.unwrap_or(d0.dt),
+        min_period: min_period.unwrap_or(d0.min_period),
+        max_period: max_period.unwrap_or(d0.max_period),
+        threshold: threshold.unwrap_or(d0.threshold),
+        max_seeds,
+    };
+    let r = interruptible(
+        py,
+        move || search_near_returns(&p.inner, x0, &nr, &opts),
+        |py, e| super::common::analysis_as(py, e, &[("start", "y0")]),
+    )?;
+    let d = PyDict::new(py);
+    d.set_item("energy", r.energy)?;
+    let orbits = PyList::empty(py);
+    for o in &r.orbits {
+        orbits.append(flow_dict(py, &p, o, None, velocities)?)?;
+    }
+    d.set_item("orbits", orbits)?;
+    d.set_item("found_by", r.found_by.clone())?;
+    let col = |f: &dyn Fn(&NearReturn) -> f64| -> Vec<f64> { r.seeds.iter().map(f).collect() };
+    d.set_item("seed_t", PyArray1::from_vec(py, col(&|s| s.t)))?;
+    d.set_item("seed_period", PyArray1::from_vec(py, col(&|s| s.period)))?;
+    d.set_item(
+        "seed_distance",
+        PyArray1::from_vec(py, col(&|s| s.distance)),
+    )?;
+    let st: Vec<[f64; 4]> = r
+        .seeds
+        .iter()
+        .map(|s| out_state(&p, &s.state, velocities))
+        .collect();
+    d.set_item("seed_state", crate::convert::columns(py, &st)?)?;
+    d.set_item("duration", nr.duration)?;
+    d.set_item("dt", nr.dt)?;
+    d.set_item("min_period", nr.min_period)?;
+    d.set_item("max_period", nr.max_period)?;
+    d.set_item("threshold", nr.threshold)?;
+    d.set_item("max_seeds", nr.max_seeds)?;
     Ok(d)
 }
