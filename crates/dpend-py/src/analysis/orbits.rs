@@ -67,23 +67,61 @@ fn options(
     })
 }
 
-/// The orbit over one period sampled every `dt` (and at the period).
+/// A trajectory: `(t, canonical state)` samples.
+type Samples = Vec<(f64, [f64; 4])>;
+
+/// The orbit from `state` over one `period`, sampled every `dt` (and at
+/// the period); `None` without `dt`.
 fn trajectory(
     p: &Pendulum,
-    o: &PeriodicOrbit,
-    dt: f64,
+    state: [f64; 4],
+    period: f64,
+    dt: Option<f64>,
     solver: &Integrator,
-) -> Result<Vec<(f64, [f64; 4])>, AnalysisError> {
+) -> Result<Option<Samples>, AnalysisError> {
+    let Some(dt) = dt else { return Ok(None) };
+    if period / dt > 5e7 {
+        return Err(AnalysisError::InvalidOption {
+            field: "dt",
+            value: Num(dt).to_string(),
+            allowed: "too small for the orbit's period: at most 5e7 samples",
+        });
+    }
     let mut out = Vec::new();
     solver
-        .run_until(*p, 0.0, o.state, o.period, &Output::Every(dt), &[], |r| {
+        .run_until(*p, 0.0, state, period, &Output::Every(dt), &[], |r| {
             if let Record::Sample { t, y } = r {
                 out.push((*t, *y));
             }
             ControlFlow::Continue(())
         })
         .map_err(AnalysisError::Ode)?;
-    Ok(out)
+    Ok(Some(out))
+}
+
+/// `t` (n,) and `y` (4, n) of a trajectory into `d`.
+fn put_samples(
+    py: Python<'_>,
+    d: &Bound<'_, PyDict>,
+    p: &PyPendulum,
+    samples: Option<&[(f64, [f64; 4])]>,
+    velocities: bool,
+) -> PyResult<()> {
+    if let Some(s) = samples {
+        let t: Vec<f64> = s.iter().map(|x| x.0).collect();
+        let y: Vec<[f64; 4]> = s.iter().map(|x| out_state(p, &x.1, velocities)).collect();
+        d.set_item("t", PyArray1::from_vec(py, t))?;
+        d.set_item("y", crate::convert::columns(py, &y)?)?;
+    }
+    Ok(())
+}
+
+/// Multipliers `(re, im)` as a complex array.
+fn complex<'py>(py: Python<'py>, v: &[(f64, f64)]) -> Bound<'py, PyArray1<Complex64>> {
+    PyArray1::from_vec(
+        py,
+        v.iter().map(|(re, im)| Complex64::new(*re, *im)).collect(),
+    )
 }
 
 /// An orbit as a dict (with its trajectory when given).
@@ -107,22 +145,12 @@ fn orbit_dict<'py>(
     d.set_item("dp", matrix(py, &o.dp, 2)?)?;
     d.set_item("trace", o.dp[0][0] + o.dp[1][1])?;
     d.set_item("monodromy", matrix(py, &o.monodromy, 4)?)?;
-    let m: Vec<Complex64> = o
-        .multipliers
-        .iter()
-        .map(|(re, im)| Complex64::new(*re, *im))
-        .collect();
-    d.set_item("multipliers", PyArray1::from_vec(py, m))?;
+    d.set_item("multipliers", complex(py, &o.multipliers))?;
     d.set_item("stability", o.stability.name())?;
     d.set_item("residual", o.residual)?;
     d.set_item("iterations", o.iterations)?;
     d.set_item("velocities", velocities)?;
-    if let Some(s) = samples {
-        let t: Vec<f64> = s.iter().map(|x| x.0).collect();
-        let y: Vec<[f64; 4]> = s.iter().map(|x| out_state(p, &x.1, velocities)).collect();
-        d.set_item("t", PyArray1::from_vec(py, t))?;
-        d.set_item("y", crate::convert::columns(py, &y)?)?;
-    }
+    put_samples(py, &d, p, samples, velocities)?;
     Ok(d)
 }
 
@@ -218,19 +246,7 @@ pub fn periodic_orbit<'py>(
         py,
         move || {
             let o = find_periodic_orbit(&p.inner, energy, seed, &opts)?;
-            let s = match dt {
-                Some(dt) => {
-                    if o.period / dt > 5e7 {
-                        return Err(AnalysisError::InvalidOption {
-                            field: "dt",
-                            value: Num(dt).to_string(),
-                            allowed: "too small for the orbit's period: at most 5e7 samples",
-                        });
-                    }
-                    Some(trajectory(&p.inner, &o, dt, &opts.integrator)?)
-                }
-                None => None,
-            };
+            let s = trajectory(&p.inner, o.state, o.period, dt, &opts.integrator)?;
             Ok((o, s))
         },
         crate::error::analysis,
@@ -483,22 +499,14 @@ fn flow_dict<'py>(
     d.set_item("period", o.period)?;
     d.set_item("section_returns", o.section_returns)?;
     d.set_item("monodromy", matrix(py, &o.monodromy, 4)?)?;
-    let c = |v: &[(f64, f64)]| -> Vec<Complex64> {
-        v.iter().map(|(re, im)| Complex64::new(*re, *im)).collect()
-    };
-    d.set_item("eigenvalues", PyArray1::from_vec(py, c(&o.eigenvalues)))?;
-    d.set_item("multipliers", PyArray1::from_vec(py, c(&o.multipliers)))?;
+    d.set_item("eigenvalues", complex(py, &o.eigenvalues))?;
+    d.set_item("multipliers", complex(py, &o.multipliers))?;
     d.set_item("trace", o.trace)?;
     d.set_item("stability", o.stability.name())?;
     d.set_item("residual", o.residual)?;
     d.set_item("iterations", o.iterations)?;
     d.set_item("velocities", velocities)?;
-    if let Some(s) = samples {
-        let t: Vec<f64> = s.iter().map(|x| x.0).collect();
-        let y: Vec<[f64; 4]> = s.iter().map(|x| out_state(p, &x.1, velocities)).collect();
-        d.set_item("t", PyArray1::from_vec(py, t))?;
-        d.set_item("y", crate::convert::columns(py, &y)?)?;
-    }
+    put_samples(py, &d, p, samples, velocities)?;
     Ok(d)
 }
 
@@ -584,36 +592,7 @@ pub fn periodic_orbit_flow<'py>(
         py,
         move || {
             let o = find_periodic_orbit_flow(&p.inner, x0, period, energy, &opts)?;
-            let s = match dt {
-                Some(dt) => {
-                    if o.period / dt > 5e7 {
-                        return Err(AnalysisError::InvalidOption {
-                            field: "dt",
-                            value: Num(dt).to_string(),
-                            allowed: "too small for the orbit's period: at most 5e7 samples",
-                        });
-                    }
-                    let mut out = Vec::new();
-                    opts.integrator
-                        .run_until(
-                            p.inner,
-                            0.0,
-                            o.state,
-                            o.period,
-                            &Output::Every(dt),
-                            &[],
-                            |r| {
-                                if let Record::Sample { t, y } = r {
-                                    out.push((*t, *y));
-                                }
-                                ControlFlow::Continue(())
-                            },
-                        )
-                        .map_err(AnalysisError::Ode)?;
-                    Some(out)
-                }
-                None => None,
-            };
+            let s = trajectory(&p.inner, o.state, o.period, dt, &opts.integrator)?;
             Ok((o, s))
         },
         |py, e| super::common::analysis_as(py, e, &[("start", "y0")]),
