@@ -47,7 +47,7 @@ use dpend_ode::{Direction, Event, Output, Record, System};
 use rayon::prelude::*;
 use std::ops::ControlFlow;
 
-mod flow;
+pub mod flow;
 pub use flow::{
     find_periodic_orbit_flow, near_returns, same_orbit, search_near_returns, velocity_scale,
     FlowOptions, FlowOrbit, NearReturn, NearReturnSearch, NearReturns,

@@ -13,7 +13,7 @@
 //! ```
 //!
 //! with `q_sim` the rig's model (`dpend_models::rig`, in joint coordinates
-//! with the base parameters `θ` of [`BASE_KEYS`](crate::identify::BASE_KEYS))
+//! with the base parameters `θ` of [`BASE_KEYS`])
 //! driven by the log's torques as `dpend replay` drives it: each row's
 //! torque clipped to the limits and held to the next row (zero-order hold),
 //! one classical RK4 step per log interval. The log is cut into
