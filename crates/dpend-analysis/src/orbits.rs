@@ -520,6 +520,40 @@ pub fn search_periodic_orbits(
     Ok(out)
 }
 
+/// An orbit over one period: `sys` from `state` at `t = 0` to `period`,
+/// sampled every `dt` and at `period` (the trajectory `dpend orbits` and
+/// the Python bindings return for a section, flow or forced orbit).
+///
+/// # Errors
+/// [`AnalysisError::InvalidOption`] for a `dt` that is not finite and > 0
+/// or gives more than 5·10⁷ samples; the integrator's errors.
+pub fn sample_period<S: System<4>>(
+    sys: S,
+    state: [f64; 4],
+    period: f64,
+    dt: f64,
+    integrator: &Integrator,
+) -> Result<Vec<(f64, [f64; 4])>, AnalysisError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return invalid("dt", dt, "must be a finite number > 0");
+    }
+    if period / dt > 5e7 {
+        return invalid(
+            "dt",
+            dt,
+            "too small for the orbit's period: at most 5e7 samples",
+        );
+    }
+    let mut out = Vec::new();
+    integrator.run_until(sys, 0.0, state, period, &Output::Every(dt), &[], |r| {
+        if let Record::Sample { t, y } = r {
+            out.push((*t, *y));
+        }
+        ControlFlow::Continue(())
+    })?;
+    Ok(out)
+}
+
 /// The trace of the monodromy over the period (`2 + tr DP` for the
 /// conservative pendulum: two multipliers at 1).
 pub fn monodromy_trace(o: &PeriodicOrbit) -> f64 {

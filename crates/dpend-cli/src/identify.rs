@@ -483,11 +483,7 @@ impl Report<'_> {
             "base parameter", "estimate", "± s.e.", "± s.e.(corr)", "prior", "status"
         );
         for j in 0..9 {
-            let name = if BASE_KEYS[j] == BASE_MEANING[j] {
-                BASE_KEYS[j].to_string()
-            } else {
-                format!("{} = {}", BASE_KEYS[j], BASE_MEANING[j])
-            };
+            let name = base_label(j);
             let _ = writeln!(
                 o,
                 "{:<20} {:>11} {:>10} {:>12} {:>11}  {:<9} {}",
@@ -557,11 +553,7 @@ impl Report<'_> {
                 "base parameter", "refined", "± s.e.", "eq. error", "prior", "status"
             );
             for j in 0..9 {
-                let name = if BASE_KEYS[j] == BASE_MEANING[j] {
-                    BASE_KEYS[j].to_string()
-                } else {
-                    format!("{} = {}", BASE_KEYS[j], BASE_MEANING[j])
-                };
+                let name = base_label(j);
                 let _ = writeln!(
                     o,
                     "{:<20} {:>11} {:>10} {:>11} {:>11}  {:<9} {}",
@@ -785,5 +777,14 @@ impl Report<'_> {
                 "at_bound": f.status.iter().filter(|s| **s == Status::AtBound).count(),
             },
         })
+    }
+}
+
+/// Base parameter `j` as the report's tables name it (`L1 = I1 + m2 l1²`).
+fn base_label(j: usize) -> String {
+    if BASE_KEYS[j] == BASE_MEANING[j] {
+        BASE_KEYS[j].to_string()
+    } else {
+        format!("{} = {}", BASE_KEYS[j], BASE_MEANING[j])
     }
 }

@@ -12,15 +12,13 @@ use crate::scenario::layered;
 use clap::Args;
 use dpend::analysis::orbits::{
     continue_orbit, find_forced_orbit, find_periodic_orbit, find_periodic_orbit_flow,
-    search_near_returns, search_periodic_orbits, Continuation, FlowOptions, FlowOrbit, ForcedOrbit,
-    NearReturns, OrbitOptions, PeriodicOrbit, Stability,
+    sample_period, search_near_returns, search_periodic_orbits, Continuation, FlowOptions,
+    FlowOrbit, ForcedOrbit, NearReturns, OrbitOptions, PeriodicOrbit, Stability,
 };
 use dpend::analysis::poincare::seed_grid;
-use dpend::analysis::AnalysisError;
+use dpend::analysis::Integrator;
 use dpend::models::Pendulum;
-use dpend::ode::Output;
 use serde_json::{json, Value};
-use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 /// `dpend orbits`.
@@ -381,9 +379,7 @@ pub fn run(args: &OrbitsArgs) -> anyhow::Result<()> {
         return Ok(());
     }
     // One orbit: its trajectory over one period.
-    let dt = args.dt.unwrap_or(0.01);
-    crate::error::check_memory(orbit.period / dt + 1.0, 12.0 * 8.0, "`--dt`")?;
-    let samples = trajectory(&p, &orbit, dt, &opts)?;
+    let samples = trajectory(p, orbit.state, orbit.period, args.dt, &opts.integrator)?;
     let summary = orbit_json(&orbit);
     with_exporter(args.format, args.output.as_deref(), |exp| {
         exp.begin(&meta, &COLUMNS)?;
@@ -414,24 +410,18 @@ fn parse_seed(text: &str, scale: f64) -> Result<[f64; 2], UsageError> {
     Ok([a * scale, b * scale])
 }
 
-/// The orbit over one period, sampled every `dt` (and at the period).
-fn trajectory(
-    p: &Pendulum,
-    o: &PeriodicOrbit,
-    dt: f64,
-    opts: &OrbitOptions,
+/// The orbit over one period, sampled every `--dt` (0.01 s) and at the
+/// period, within the memory cap.
+fn trajectory<S: dpend::ode::System<4>>(
+    sys: S,
+    state: [f64; 4],
+    period: f64,
+    dt: Option<f64>,
+    integ: &Integrator,
 ) -> anyhow::Result<Vec<(f64, [f64; 4])>> {
-    let mut out = Vec::new();
-    opts.integrator
-        .run_until(*p, 0.0, o.state, o.period, &Output::Every(dt), &[], |r| {
-            if let dpend::ode::Record::Sample { t, y } = r {
-                out.push((*t, *y));
-            }
-            ControlFlow::Continue(())
-        })
-        .map_err(AnalysisError::Ode)
-        .map_err(crate::error::analysis_error)?;
-    Ok(out)
+    let dt = dt.unwrap_or(0.01);
+    crate::error::check_memory(period / dt + 1.0, 12.0 * 8.0, "`--dt`")?;
+    sample_period(sys, state, period, dt, integ).map_err(crate::error::analysis_error)
 }
 
 /// Usage errors for flags that do not go together (exit 2, naming them).
@@ -664,18 +654,7 @@ fn run_flow(args: &OrbitsArgs, l: &crate::scenario::Layered) -> anyhow::Result<(
         .map_err(crate::error::analysis_error)?;
     meta["period_guess"] = json!(t_guess);
     meta["energy"] = json!(o.energy);
-    let dt = args.dt.unwrap_or(0.01);
-    crate::error::check_memory(o.period / dt + 1.0, 12.0 * 8.0, "`--dt`")?;
-    let mut samples = Vec::new();
-    integ
-        .run_until(p, 0.0, o.state, o.period, &Output::Every(dt), &[], |r| {
-            if let dpend::ode::Record::Sample { t, y } = r {
-                samples.push((*t, *y));
-            }
-            ControlFlow::Continue(())
-        })
-        .map_err(AnalysisError::Ode)
-        .map_err(crate::error::analysis_error)?;
+    let samples = trajectory(p, o.state, o.period, args.dt, &integ)?;
     let summary = flow_orbit_json(&p, &o);
     with_exporter(args.format, args.output.as_deref(), |exp| {
         exp.begin(&meta, &COLUMNS)?;
@@ -837,18 +816,7 @@ fn run_forced(args: &OrbitsArgs, l: &crate::scenario::Layered) -> anyhow::Result
     meta["drive_period"] = json!(drive);
     meta["start"] =
         json!({"theta1": seed[0], "theta2": seed[1], "omega1": seed[2], "omega2": seed[3]});
-    let dt = args.dt.unwrap_or(0.01);
-    crate::error::check_memory(period / dt + 1.0, 12.0 * 8.0, "`--dt`")?;
-    let mut samples = Vec::new();
-    integ
-        .run_until(sys, 0.0, o.state, period, &Output::Every(dt), &[], |r| {
-            if let dpend::ode::Record::Sample { t, y } = r {
-                samples.push((*t, *y));
-            }
-            ControlFlow::Continue(())
-        })
-        .map_err(AnalysisError::Ode)
-        .map_err(crate::error::analysis_error)?;
+    let samples = trajectory(sys, o.state, period, args.dt, &integ)?;
     let summary = forced_json(&p, &o, drive);
     with_exporter(args.format, args.output.as_deref(), |exp| {
         exp.begin(&meta, &COLUMNS)?;

@@ -10,17 +10,14 @@ use crate::error::value_error;
 use crate::model::PyPendulum;
 use crate::run::interruptible;
 use dpend::analysis::orbits::{
-    continue_orbit as run_continue, find_periodic_orbit, find_periodic_orbit_flow,
+    continue_orbit as run_continue, find_periodic_orbit, find_periodic_orbit_flow, sample_period,
     search_near_returns, search_periodic_orbits as run_search, Continuation, FlowOptions,
     FlowOrbit, NearReturn, NearReturns, OrbitOptions, PeriodicOrbit,
 };
-use dpend::analysis::{AnalysisError, Integrator};
-use dpend::models::Pendulum;
-use dpend::ode::{Num, Output, Record};
+use dpend::ode::Num;
 use numpy::{Complex64, PyArray1};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
-use std::ops::ControlFlow;
 
 /// The options shared by the three functions, with the crate's checks.
 #[allow(clippy::too_many_arguments)]
@@ -65,38 +62,6 @@ fn options(
         t_max,
         integrator: integrator(method, rtol, atol, h_max, max_steps, 1e-12)?,
     })
-}
-
-/// A trajectory: `(t, canonical state)` samples.
-type Samples = Vec<(f64, [f64; 4])>;
-
-/// The orbit from `state` over one `period`, sampled every `dt` (and at
-/// the period); `None` without `dt`.
-fn trajectory(
-    p: &Pendulum,
-    state: [f64; 4],
-    period: f64,
-    dt: Option<f64>,
-    solver: &Integrator,
-) -> Result<Option<Samples>, AnalysisError> {
-    let Some(dt) = dt else { return Ok(None) };
-    if period / dt > 5e7 {
-        return Err(AnalysisError::InvalidOption {
-            field: "dt",
-            value: Num(dt).to_string(),
-            allowed: "too small for the orbit's period: at most 5e7 samples",
-        });
-    }
-    let mut out = Vec::new();
-    solver
-        .run_until(*p, 0.0, state, period, &Output::Every(dt), &[], |r| {
-            if let Record::Sample { t, y } = r {
-                out.push((*t, *y));
-            }
-            ControlFlow::Continue(())
-        })
-        .map_err(AnalysisError::Ode)?;
-    Ok(Some(out))
 }
 
 /// `t` (n,) and `y` (4, n) of a trajectory into `d`.
@@ -246,7 +211,9 @@ pub fn periodic_orbit<'py>(
         py,
         move || {
             let o = find_periodic_orbit(&p.inner, energy, seed, &opts)?;
-            let s = trajectory(&p.inner, o.state, o.period, dt, &opts.integrator)?;
+            let s = dt
+                .map(|dt| sample_period(p.inner, o.state, o.period, dt, &opts.integrator))
+                .transpose()?;
             Ok((o, s))
         },
         crate::error::analysis,
@@ -592,7 +559,9 @@ pub fn periodic_orbit_flow<'py>(
         py,
         move || {
             let o = find_periodic_orbit_flow(&p.inner, x0, period, energy, &opts)?;
-            let s = trajectory(&p.inner, o.state, o.period, dt, &opts.integrator)?;
+            let s = dt
+                .map(|dt| sample_period(p.inner, o.state, o.period, dt, &opts.integrator))
+                .transpose()?;
             Ok((o, s))
         },
         |py, e| super::common::analysis_as(py, e, &[("start", "y0")]),
