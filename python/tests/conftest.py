@@ -2,10 +2,21 @@
 (SciPy's solve_ivp on the paper's equations written here in NumPy, analytic
 results, conservation laws), never with dpend itself."""
 
+import signal
+
 import numpy as np
 import pytest
 
 import dpend
+
+# A process started in the background of a shell without job control (a CI
+# runner's `cmd &`, nohup) inherits SIGINT *ignored*, and Python then leaves
+# it ignored: neither `_thread.interrupt_main` nor a SIGINT sent to a child
+# would raise KeyboardInterrupt, and the Ctrl-C tests would test the
+# launcher. Take SIGINT back; children (whose caught signals reset on exec)
+# then start with the default, as from a terminal.
+if signal.getsignal(signal.SIGINT) in (signal.SIG_IGN, None):
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 
 @pytest.fixture

@@ -82,12 +82,14 @@ def test_default_shards_and_a_pendulum_object(client):
     ],
 )
 def test_bad_arguments_are_refused_before_submitting(client, kw, exc, words):
-    before = len(client.who_has())
+    # The keys before (an earlier test's results may still be being
+    # released, so the set can shrink, but it must not grow).
+    before = set(client.who_has())
     with pytest.raises(exc) as e:
         dpend.dask.map("flip", x=("theta1", -3, 3, 4), y=("theta2", -3, 3, 6), client=client, **kw)
     for w in words:
         assert w in str(e.value), f"{w!r} not in {e.value!s}"
-    assert len(client.who_has()) == before
+    assert set(client.who_has()) <= before
 
 
 def test_the_whole_map_must_fit_in_memory(client):

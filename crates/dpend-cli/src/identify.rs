@@ -14,6 +14,7 @@ use dpend_rig::identify::{
     torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status, TorqueRmse, BASE_KEYS,
     BASE_MEANING, BASE_UNITS,
 };
+use dpend_rig::offsets::{fit_with_offsets, OffsetOptions};
 use dpend_rig::refine::{refine_output_error, shooting, RefineOptions, Refined, SegmentStart};
 use dpend_rig::{read_params, write_params, Log, RigError, TorqueSource};
 use serde_json::json;
@@ -46,6 +47,15 @@ pub enum RefineArg {
     None,
     /// Refine it by output error: the model replays the logs' torques and the parameters are adjusted to its angles (multiple shooting, Levenberg–Marquardt).
     OutputError,
+}
+
+/// Whether each fitted log's angle offsets are estimated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AngleOffsetsArg {
+    /// The logs' angles are read from the hanging equilibrium.
+    None,
+    /// Estimate two offsets per fitted log (q_log = q + offset) with the parameters, by the same least squares (the logs less them are then refined and reported).
+    Fit,
 }
 
 /// Where each segment of the output-error refinement starts.
@@ -104,6 +114,9 @@ pub struct IdentifyArgs {
     /// Most Levenberg–Marquardt iterations of the refinement, 1 to 100000 (default 300).
     #[arg(long, value_name = "N")]
     pub max_iterations: Option<usize>,
+    /// Estimate each fitted log's angle offsets (an encoder zero away from the hanging equilibrium) beside the parameters; docs/identification.md, "Angle offsets". Validation logs are taken as logged.
+    #[arg(long, value_enum, default_value_t = AngleOffsetsArg::None)]
+    pub angle_offsets: AngleOffsetsArg,
     /// Format of the report on stdout.
     #[arg(long, value_enum, default_value_t = ReportFormat::Text)]
     pub format: ReportFormat,
@@ -258,7 +271,22 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
         let d = prepare(&log, &known, &pre).map_err(usage_of)?;
         checks.push((path, log, d));
     }
-    let result = fit(&data, &fix).map_err(usage_of)?;
+    let (result, offsets) = match args.angle_offsets {
+        AngleOffsetsArg::None => (fit(&data, &fix).map_err(usage_of)?, None),
+        AngleOffsetsArg::Fit => {
+            let o = fit_with_offsets(&fit_logs, &known, &pre, &fix, &OffsetOptions::default())
+                .map_err(|e| UsageError(format!("--angle-offsets fit: {e}")))?;
+            data = o.data;
+            fit_logs = o.logs;
+            let summary = Offsets {
+                offsets: o.offsets,
+                std_error: o.std_error,
+                sigma_without: o.sigma_without,
+                iterations: o.iterations,
+            };
+            (o.fit, Some(summary))
+        }
+    };
     let fitted = fitted_params(&result.theta, &prior).map_err(usage_of)?;
     let refined: Option<(RefineOptions, Refined, RigParams)> = match refine {
         None => None,
@@ -310,6 +338,9 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
     let logs: Vec<String> = args.logs.iter().map(|p| p.display().to_string()).collect();
     let log_refs: Vec<&str> = logs.iter().map(String::as_str).collect();
     let mut header = provenance(&log_refs, &args.params.display().to_string(), &pre, &result);
+    if let Some(o) = &offsets {
+        header.push_str(&offsets_header(&log_refs, o));
+    }
     if let Some((o, r, _)) = &refined {
         header = refined_header(&header, o, r);
     }
@@ -330,6 +361,7 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
         model_notes: &model_notes,
         refined: refined.as_ref().map(|(o, r, _)| (o, r)),
         in_sample_refined: &in_sample_refined,
+        offsets: offsets.as_ref(),
     };
     match args.format {
         ReportFormat::Text => {
@@ -419,7 +451,28 @@ fn segment_name(s: f64) -> String {
     }
 }
 
+/// The fitted logs' angle offsets (`--angle-offsets fit`).
+struct Offsets {
+    offsets: Vec<[f64; 2]>,
+    std_error: Vec<[Option<f64>; 2]>,
+    sigma_without: f64,
+    iterations: usize,
+}
+
+/// The parameter file's header lines for the offsets (comments).
+fn offsets_header(logs: &[&str], o: &Offsets) -> String {
+    let mut s = String::from(
+        "angle offsets estimated with the parameters (q_log = q + offset, rad; a property of \
+         each log, not of the rig, so not a key):\n",
+    );
+    for (file, d) in logs.iter().zip(&o.offsets) {
+        s.push_str(&format!("  {file}: q1 {}, q2 {}\n", sig(d[0]), sig(d[1])));
+    }
+    s
+}
+
 struct Report<'a> {
+    offsets: Option<&'a Offsets>,
     refined: Option<(&'a RefineOptions, &'a Refined)>,
     in_sample_refined: &'a [TorqueRmse],
     args: &'a IdentifyArgs,
@@ -473,8 +526,28 @@ impl Report<'_> {
             self.pre.order,
             self.pre.cutoff
         );
-        for d in self.data {
+        for (k, d) in self.data.iter().enumerate() {
             let _ = writeln!(o, "  {}", Self::log_line(d));
+            if let Some(x) = self.offsets {
+                let (d, se) = (x.offsets[k], x.std_error[k]);
+                let _ = writeln!(
+                    o,
+                    "    angle offsets (q_log = q + offset): q1 {} ± {} rad, q2 {} ± {} rad",
+                    sig(d[0]),
+                    opt(se[0]),
+                    sig(d[1]),
+                    opt(se[1])
+                );
+            }
+        }
+        if let Some(x) = self.offsets {
+            let _ = writeln!(
+                o,
+                "  (offsets fitted with the parameters, {} Levenberg–Marquardt iterations; the \
+                 residual σ without them {} N m; their ± takes the residuals as independent)",
+                x.iterations,
+                sig(x.sigma_without)
+            );
         }
         let _ = writeln!(o);
         let _ = writeln!(
@@ -697,11 +770,17 @@ impl Report<'_> {
             .data
             .iter()
             .zip(self.in_sample)
-            .map(|(d, (a, b))| {
+            .enumerate()
+            .map(|(k, (d, (a, b)))| {
                 json!({
                     "file": d.file, "rows": d.rows, "rate_hz": d.rate, "gaps": d.gaps,
                     "samples": d.len(), "trim_s": d.trim, "columns": d.columns,
                     "rmse_fitted": rmse_json(a), "rmse_prior": rmse_json(b),
+                    "angle_offset": self.offsets.map(|x| json!({
+                        "q1": x.offsets[k][0], "q2": x.offsets[k][1],
+                        "std_error": x.std_error[k],
+                        "meaning": "q_log = q + offset, rad",
+                    })),
                 })
             })
             .collect();
@@ -712,10 +791,10 @@ impl Report<'_> {
                 json!({
                     "file": v.data.file, "samples": v.data.len(), "also_fitted": v.also_fitted,
                     "rmse_fitted": rmse_json(&v.fitted), "rmse_prior": rmse_json(&v.prior),
-                    "replay": v.replay.map(|r| json!({"rms_rad": r.rms})),
-                    "replay_prior": v.replay_prior.map(|r| json!({"rms_rad": r.rms})),
+                    "replay": v.replay.map(|r| json!({"rms_rad": r.rms, "mean_rad": r.mean})),
+                    "replay_prior": v.replay_prior.map(|r| json!({"rms_rad": r.rms, "mean_rad": r.mean})),
                     "rmse_refined": v.refined.as_ref().map(|r| rmse_json(&r.0)),
-                    "replay_refined": v.refined.as_ref().and_then(|r| r.1).map(|r| json!({"rms_rad": r.rms})),
+                    "replay_refined": v.refined.as_ref().and_then(|r| r.1).map(|r| json!({"rms_rad": r.rms, "mean_rad": r.mean})),
                 })
             })
             .collect();
@@ -730,6 +809,7 @@ impl Report<'_> {
                            "cutoff_hz": self.pre.cutoff, "zero_phase": true},
             },
             "logs": logs,
+            "sigma_without_offsets": self.offsets.map(|x| x.sigma_without),
             "parameters": parameters,
             "equations": f.equations,
             "sigma": f.sigma,

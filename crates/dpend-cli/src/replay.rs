@@ -11,6 +11,7 @@ use crate::args::Format;
 use crate::error::{note, usage, Num, UsageError};
 use crate::output::{commit_all, Csv, Exporter, Json, Staged};
 use clap::{Args, ValueEnum};
+use dpend_rig::offsets::{replay_offsets, shift_angles, OffsetOptions};
 use dpend_rig::{
     read_params, replay as run_replay, Hold, Layout, Log, Method, Replay, ReplayOptions, RigError,
     TorqueSource,
@@ -79,9 +80,52 @@ pub struct ReplayArgs {
     /// Also draw the simulated and measured angles of both joints and their error (.png or .svg).
     #[arg(long, value_name = "FILE.png")]
     pub png: Option<PathBuf>,
+    /// The log's angles are read from a zero this far from the hanging equilibrium (q_log = q + offset): `Q1,Q2` in rad, or `fit` to estimate them by the replay error (docs/identification.md, "Angle offsets"). The rows then hold the angles less the offsets.
+    #[arg(long, value_name = "Q1,Q2|fit", allow_hyphen_values = true)]
+    pub angle_offset: Option<String>,
     /// No report (columns, error table) or warnings on stderr.
     #[arg(long, short = 'q')]
     pub quiet: bool,
+}
+
+/// `--angle-offset`: given, or to be fitted.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum OffsetArg {
+    Given([f64; 2]),
+    Fit,
+}
+
+fn round_to(x: f64, q: f64) -> f64 {
+    (x / q).round() * q
+}
+
+/// The checked `--angle-offset`.
+fn offset_arg(args: &ReplayArgs) -> Result<Option<OffsetArg>, UsageError> {
+    let Some(text) = args.angle_offset.as_deref() else {
+        return Ok(None);
+    };
+    if text.trim() == "fit" {
+        return Ok(Some(OffsetArg::Fit));
+    }
+    let bad = || {
+        UsageError(format!(
+            "--angle-offset {text}: give two angles in rad, `Q1,Q2`, each within ±{} (a quarter \
+             turn), or `fit`",
+            Num(dpend_rig::offsets::MAX_OFFSET)
+        ))
+    };
+    let parts: Vec<&str> = text.split(',').map(str::trim).collect();
+    if parts.len() != 2 {
+        return Err(bad());
+    }
+    let mut v = [0.0; 2];
+    for (x, p) in v.iter_mut().zip(&parts) {
+        *x = p.parse::<f64>().map_err(|_| bad())?;
+        if x.is_nan() || x.abs() > dpend_rig::offsets::MAX_OFFSET {
+            return Err(bad());
+        }
+    }
+    Ok(Some(OffsetArg::Given(v)))
 }
 
 /// The columns of every output row.
@@ -186,6 +230,8 @@ fn meta(
     log: &Log,
     r: &Replay,
     params: &dpend::models::RigParams,
+    offset: Option<[f64; 2]>,
+    fitted: bool,
 ) -> serde_json::Value {
     let o = &r.options;
     let solver = match o.method {
@@ -220,6 +266,8 @@ fn meta(
         "torque": o.torque.name(),
         "hold": o.hold.name(),
         "solver": solver,
+        "angle_offset": offset.map(|d| json!({"q1": d[0], "q2": d[1], "fitted": fitted,
+            "meaning": "q_log = q + offset; q1, q2 and q1_sim, q2_sim are the log's angles less it"})),
         "start": {"q1": r.meas[0][0], "q2": r.meas[1][0], "qd1": r.meas[2][0], "qd2": r.meas[3][0]},
         "conventions": "q1 from the downward vertical, q2 relative to link 1, counter-clockwise positive; \
                         columns without _sim are measured, _sim simulated; tau the applied torque \
@@ -240,6 +288,8 @@ fn summary(r: &Replay) -> serde_json::Value {
                 "rms": {"q1": w.rms[0], "q2": w.rms[1]},
                 "max": {"q1": w.max[0], "q2": w.max[1]},
                 "t_max": {"q1": w.t_max[0], "q2": w.t_max[1]},
+                "mean": {"q1": w.mean[0], "q2": w.mean[1]},
+                "sd": {"q1": w.sd[0], "q2": w.sd[1]},
             })
         })
         .collect();
@@ -281,6 +331,7 @@ fn write_rows(exp: &mut dyn Exporter, meta: &serde_json::Value, r: &Replay) -> s
 pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let fmt = format(args)?;
     let opts = options(args)?;
+    let offset = offset_arg(args)?;
     if let Some(png) = &args.png {
         dpend_plot::ImageFormat::from_path(png).map_err(|e| UsageError(format!("--png: {e}")))?;
     }
@@ -300,7 +351,25 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let params = read_params(&args.params).map_err(rig_err)?;
     let log = Log::read(&args.log).map_err(rig_err)?;
     let pendulum_warnings = params.pendulum().map(|p| p.warnings()).unwrap_or_default();
-    let r = run_replay(&params, &log, &opts).map_err(rig_err)?;
+    // With offsets, the log's angles less them are replayed (and written).
+    let (r, fitted_offset) = match offset {
+        None => (run_replay(&params, &log, &opts).map_err(rig_err)?, None),
+        Some(OffsetArg::Given(d)) => (
+            run_replay(&params, &shift_angles(&log, d), &opts).map_err(rig_err)?,
+            None,
+        ),
+        Some(OffsetArg::Fit) => {
+            let f =
+                replay_offsets(&params, &log, &opts, &OffsetOptions::default()).map_err(rig_err)?;
+            let se = f.std_error;
+            (f.replay, Some((f.offset, se, f.iterations)))
+        }
+    };
+    let offset_used: Option<[f64; 2]> = match offset {
+        None => None,
+        Some(OffsetArg::Given(d)) => Some(d),
+        Some(OffsetArg::Fit) => fitted_offset.map(|f| f.0),
+    };
 
     if !args.quiet {
         let n = r.t.len();
@@ -353,12 +422,40 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
                 );
             }
         }
+        match (offset_used, fitted_offset) {
+            (Some(d), Some((_, se, it))) => {
+                note!(
+                "angle offsets fitted by the replay error ({it} Levenberg–Marquardt iterations): \
+                 q1 {} ± {} rad, q2 {} ± {} rad (q_log = q + offset; the ± takes the errors as \
+                 independent, which they are not); the rows and errors below are the angles \
+                 less them",
+                Num(round_to(d[0], 1e-5)),
+                se[0].map(|v| Num(round_to(v, 1e-6)).to_string()).unwrap_or("?".into()),
+                Num(round_to(d[1], 1e-5)),
+                se[1].map(|v| Num(round_to(v, 1e-6)).to_string()).unwrap_or("?".into()),
+            )
+            }
+            (Some(d), None) => note!(
+                "angle offsets q1 {} rad, q2 {} rad (q_log = q + offset): the rows and errors \
+                 below are the angles less them",
+                Num(d[0]),
+                Num(d[1])
+            ),
+            _ => {}
+        }
         for line in r.table().lines() {
             note!("{line}");
         }
     }
 
-    let meta = meta(args, &log, &r, &params);
+    let meta = meta(
+        args,
+        &log,
+        &r,
+        &params,
+        offset_used,
+        fitted_offset.is_some(),
+    );
     let mut files = Vec::new();
     if let Some(f) = png_file {
         let fig = dpend_plot::ReplayPlot {

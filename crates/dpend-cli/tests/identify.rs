@@ -308,6 +308,63 @@ fn refine_output_error_reports_both_fits_and_writes_the_refined_one() {
     );
 }
 
+/// `--angle-offsets fit` on trajectory_01, then the output-error
+/// refinement of the log less its offsets, validated on trajectory_00 (as
+/// logged): the offsets come out near (−0.034, +0.036) rad; the
+/// equation-error fit explains trajectory_00's torques better than the
+/// rig's file (0.133 against 0.141 N m), and the refined fit replays it no
+/// worse than the file in either joint (0.0846, 0.1116 against 0.0846,
+/// 0.1140 rad) — the two targets, met by the two estimates, not by
+/// one (docs/identification.md, "Angle offsets").
+#[test]
+fn angle_offsets_fitted_with_the_parameters() {
+    let dir = tempfile::tempdir().expect("dir");
+    let out = dir.path().join("offsets.yml");
+    let assert = dpend()
+        .args(["identify", "--log", &traj(1), "--params", &prior(), "-o"])
+        .arg(&out)
+        .args(["--validate", &traj(0), "--angle-offsets", "fit"])
+        .args(["--refine", "output-error", "--format", "json", "--quiet"])
+        .assert()
+        .success()
+        .stderr(predicate::str::is_empty());
+    let v: serde_json::Value = serde_json::from_slice(&assert.get_output().stdout).expect("json");
+    let num = |x: &serde_json::Value| x.as_f64().expect("number");
+    let a = &v["logs"][0]["angle_offset"];
+    assert!((num(&a["q1"]) + 0.0344).abs() < 1e-3, "{a}");
+    assert!((num(&a["q2"]) - 0.0362).abs() < 1e-3, "{a}");
+    assert!(num(&a["std_error"][0]) > 0.0);
+    assert!(num(&v["sigma"]) < 0.75 * num(&v["sigma_without_offsets"]));
+    let val = &v["validation"][0];
+    assert!(
+        num(&val["rmse_fitted"]["total"]) < num(&val["rmse_prior"]["total"]),
+        "{val}"
+    );
+    assert!(
+        num(&val["rmse_refined"]["total"]) > num(&val["rmse_prior"]["total"]),
+        "{val}"
+    );
+    for j in 0..2 {
+        let (r, p) = (
+            num(&val["replay_refined"]["rms_rad"][j]),
+            num(&val["replay_prior"]["rms_rad"][j]),
+        );
+        assert!(r <= p, "{val}");
+        // The shared bias of the log's shifted zero, in both.
+        let (mr, mp) = (
+            num(&val["replay_refined"]["mean_rad"][j]),
+            num(&val["replay_prior"]["mean_rad"][j]),
+        );
+        assert!((mr - mp).abs() < 1e-3 && mp.abs() > 0.07, "{val}");
+    }
+    let text = std::fs::read_to_string(&out).expect("file");
+    assert!(
+        text.contains("# angle offsets estimated with the parameters"),
+        "{text}"
+    );
+    assert!(dpend_rig::read_params(&out).is_ok());
+}
+
 /// The text report with the refinement (a short run: three iterations of
 /// the plain output-error fit).
 #[test]

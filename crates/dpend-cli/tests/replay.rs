@@ -70,8 +70,10 @@ fn replays_trajectory_00_as_the_rigs_own_simulator_does() {
             "link 2's inertia about its centre of mass is negative",
         ))
         .stderr(
-            predicate::str::is_match(r"whole \(10 s\) +4993 +0\.0846 +0\.1471 +0\.1140 +0\.2499")
-                .expect("regex"),
+            predicate::str::is_match(
+                r"whole \(10 s\) +4993 +0\.0846 +0\.1471 +0\.0801 +0\.1140 +0\.2499 +-0\.1002",
+            )
+            .expect("regex"),
         )
         .stderr(predicate::str::is_match(r"0\.5 s +243 +0\.0626").expect("regex"));
     let r = rows(&std::fs::read_to_string(&csv).expect("csv"));
@@ -122,6 +124,58 @@ fn json_to_stdout_carries_the_table_and_the_columns() {
     assert!((whole["q2"].as_f64().expect("q2") - 0.070542208).abs() < 1e-5);
     let e: f64 = rms(rows.iter().map(|r| r[11].as_f64().expect("number")));
     assert_eq!(e, whole["q1"].as_f64().expect("q1"));
+}
+
+/// `--angle-offset`: fitted, the error of trajectory_00 loses its bias
+/// (0.080, −0.100 rad as logged) and falls to 0.025, 0.051 rad; given, the
+/// rows are the log's angles less it; the summary carries the mean and the
+/// standard deviation of the error (`rms² = mean² + sd²`).
+#[test]
+fn angle_offsets_fitted_and_given() {
+    let run = |offset: &str| -> serde_json::Value {
+        let out = dpend()
+            .args(["replay", "--log", &repo("data/dfki/trajectory_00.csv")])
+            .args(["--params", &repo("data/dfki/model_parameters.yml")])
+            .args(["--format", "json", "--angle-offset", offset])
+            .assert()
+            .success()
+            .stderr(predicate::str::contains("angle offsets"))
+            .get_output()
+            .stdout
+            .clone();
+        serde_json::from_slice(&out).expect("json")
+    };
+    let first_q = [1.907377737087046e-4, 5.722133211261138e-4];
+    let v = run("fit");
+    let a = &v["meta"]["angle_offset"];
+    assert_eq!(a["fitted"], true);
+    let d = [a["q1"].as_f64().expect("q1"), a["q2"].as_f64().expect("q2")];
+    assert!(
+        (-0.09..-0.07).contains(&d[0]) && (0.09..0.11).contains(&d[1]),
+        "{a}"
+    );
+    let whole = &v["summary"]["windows"][3];
+    let num = |x: &serde_json::Value| x.as_f64().expect("number");
+    for (j, k) in ["q1", "q2"].iter().enumerate() {
+        let (r, m, sd) = (
+            num(&whole["rms"][k]),
+            num(&whole["mean"][k]),
+            num(&whole["sd"][k]),
+        );
+        assert!(r < [0.03, 0.06][j], "{whole}");
+        assert!(m.abs() < 0.002, "{whole}");
+        assert!((r * r - (m * m + sd * sd)).abs() < 1e-12, "{whole}");
+        // Row 0: the log's first angle less the offset, simulated = measured.
+        let row0 = &v["rows"][0];
+        assert!((num(&row0[1 + j]) - (first_q[j] - d[j])).abs() < 1e-15);
+        assert_eq!(row0[1 + j], row0[5 + j]);
+    }
+    let v = run("-0.08,0.1");
+    assert_eq!(v["meta"]["angle_offset"]["fitted"], false);
+    assert_eq!(v["meta"]["angle_offset"]["q1"], -0.08);
+    let row0 = &v["rows"][0];
+    assert!((num(&row0[2]) - (first_q[1] - 0.1)).abs() < 1e-15);
+    assert!(num(&v["summary"]["windows"][3]["rms"]["q1"]) < 0.03);
 }
 
 #[test]
@@ -240,6 +294,28 @@ fn bad_input_exits_2_and_writes_nothing() {
                 "--log", &good, "--params", &params, "--method", "dopri5", "--rtol", "2",
             ],
             "rtol",
+            "",
+        ),
+        (
+            vec!["--log", &good, "--params", &params, "--angle-offset", "3,0"],
+            "--angle-offset 3,0: give two angles in rad",
+            "",
+        ),
+        (
+            vec!["--log", &good, "--params", &params, "--angle-offset", "0.1"],
+            "--angle-offset 0.1",
+            "",
+        ),
+        (
+            vec![
+                "--log",
+                &good,
+                "--params",
+                &params,
+                "--angle-offset",
+                "nan,0",
+            ],
+            "a quarter turn",
             "",
         ),
     ];

@@ -1147,18 +1147,20 @@ pub fn torque_rmse(data: &Prepared, theta: &[f64; 9]) -> TorqueRmse {
     }
 }
 
-/// A replay error of fitted parameters on a log: the RMS angle error per
-/// joint over the whole record, rad.
+/// A replay error of fitted parameters on a log: the RMS and the mean (the
+/// bias) of the angle error per joint over the whole record, rad.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ReplayValidation {
-    /// Shoulder and elbow, rad.
+    /// RMS, shoulder and elbow, rad.
     pub rms: [f64; 2],
+    /// Mean of `q_sim − q_meas`, shoulder and elbow, rad.
+    pub mean: [f64; 2],
 }
 
 /// The replay-error validation: `log`'s torques (`torque`) replayed through
 /// the rig `params` from its first measured state, as `dpend replay` does
 /// by default (zero-order hold, RK4 on the log's grid), and the whole
-/// record's RMS angle error per joint. `None` when the replay cannot be run
+/// record's RMS and mean angle error per joint. `None` when the replay cannot be run
 /// (the log lacks that torque, or the model blows up on it).
 pub fn replay_validation(
     log: &Log,
@@ -1172,5 +1174,8 @@ pub fn replay_validation(
     };
     crate::replay::replay(params, log, &opts)
         .ok()
-        .map(|r| ReplayValidation { rms: r.whole.rms })
+        .map(|r| ReplayValidation {
+            rms: r.whole.rms,
+            mean: r.whole.mean,
+        })
 }

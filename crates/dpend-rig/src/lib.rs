@@ -12,11 +12,15 @@
 //! low-passed without phase lag and differentiated on the log's own time
 //! stamps ([`filter`]), and [`refine`] adjusts them to reproduce the logs'
 //! motion (output error by multiple shooting, Levenberg–Marquardt).
+//! [`offsets`] estimates the constant offsets of a log's angles from the
+//! hanging equilibrium (an encoder zero elsewhere), by equation error and by
+//! output error.
 
 pub mod error;
 pub mod filter;
 pub mod identify;
 pub mod log;
+pub mod offsets;
 pub mod params;
 pub mod refine;
 pub mod replay;

@@ -231,6 +231,12 @@ pub struct WindowError {
     pub max: [f64; 2],
     /// When the largest error occurred, per joint, s.
     pub t_max: [f64; 2],
+    /// Mean of `q_sim − q_meas` per joint (the bias), rad.
+    pub mean: [f64; 2],
+    /// RMS of the error about its mean per joint (the standard deviation,
+    /// `sd² = rms² − mean²`), rad: the part of the error that is not a
+    /// constant offset between the simulated and the measured angle.
+    pub sd: [f64; 2],
 }
 
 impl WindowError {
@@ -283,11 +289,11 @@ impl Replay {
     }
 
     /// The error table as text, one row per window (what `dpend replay`
-    /// prints): RMS and largest error per joint.
+    /// prints): RMS, largest and mean error per joint.
     pub fn table(&self) -> String {
         let mut s = format!(
-            "{:<16} {:>6} {:>10} {:>10} {:>10} {:>10}\n",
-            "window", "rows", "rms q1", "max q1", "rms q2", "max q2"
+            "{:<16} {:>6} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
+            "window", "rows", "rms q1", "max q1", "mean q1", "rms q2", "max q2", "mean q2"
         );
         for w in self.all_windows() {
             let label = if w.covered {
@@ -297,8 +303,8 @@ impl Replay {
             };
             if w.covered {
                 s.push_str(&format!(
-                    "{:<16} {:>6} {:>10.4} {:>10.4} {:>10.4} {:>10.4}\n",
-                    label, w.rows, w.rms[0], w.max[0], w.rms[1], w.max[1]
+                    "{:<16} {:>6} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4} {:>9.4}\n",
+                    label, w.rows, w.rms[0], w.max[0], w.mean[0], w.rms[1], w.max[1], w.mean[1]
                 ));
             } else {
                 s.push_str(&format!(
@@ -309,7 +315,9 @@ impl Replay {
                 ));
             }
         }
-        s.push_str("(errors in rad: simulated minus measured angle)\n");
+        s.push_str(
+            "(errors in rad: simulated minus measured angle; mean: its average, the bias)\n",
+        );
         s
     }
 }
@@ -319,17 +327,31 @@ fn window_error(t: &[f64], sim: &[Vec<f64>; 4], meas: &[Vec<f64>; 4], n: usize) 
     let mut rms = [0.0; 2];
     let mut max = [0.0f64; 2];
     let mut t_max = [t[0]; 2];
+    let mut mean = [0.0; 2];
+    let mut sd = [0.0; 2];
     for j in 0..2 {
         let mut sum = 0.0;
+        let mut sum_e = 0.0;
         for k in 0..n {
             let e = sim[j][k] - meas[j][k];
             sum += e * e;
+            sum_e += e;
             if e.abs() > max[j] {
                 max[j] = e.abs();
                 t_max[j] = t[k];
             }
         }
         rms[j] = (sum / n as f64).sqrt();
+        mean[j] = sum_e / n as f64;
+        // Two passes: the deviations from the mean, not `rms² − mean²`,
+        // which cancels when the error is nearly constant.
+        let dev: f64 = (0..n)
+            .map(|k| {
+                let d = sim[j][k] - meas[j][k] - mean[j];
+                d * d
+            })
+            .sum();
+        sd[j] = (dev / n as f64).sqrt();
     }
     WindowError {
         window: None,
@@ -339,6 +361,8 @@ fn window_error(t: &[f64], sim: &[Vec<f64>; 4], meas: &[Vec<f64>; 4], n: usize) 
         rms,
         max,
         t_max,
+        mean,
+        sd,
     }
 }
 
@@ -587,4 +611,37 @@ pub fn replay_signals(
         windows,
         whole,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::window_error;
+
+    /// An error `c + a sin(2π t)` over whole periods: mean `c`, standard
+    /// deviation `a/√2`, RMS `√(c² + a²/2)`, largest `|c| + a` at the
+    /// quarter period; a joint with a constant error has `sd = 0` exactly
+    /// up to rounding (the two-pass sum does not cancel).
+    #[test]
+    fn window_error_splits_the_bias_from_the_rest() {
+        let n = 4000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 / n as f64 * 3.0).collect();
+        let (c, a) = (-0.08, 0.03);
+        let meas: [Vec<f64>; 4] = std::array::from_fn(|_| vec![1.0; n]);
+        let mut sim = meas.clone();
+        for k in 0..n {
+            sim[0][k] += c + a * (2.0 * std::f64::consts::PI * t[k]).sin();
+            sim[1][k] += 0.25;
+        }
+        let w = window_error(&t, &sim, &meas, n);
+        assert!((w.mean[0] - c).abs() < 1e-15, "{w:?}");
+        assert!((w.sd[0] - a / 2f64.sqrt()).abs() < 1e-12, "{w:?}");
+        assert!(
+            (w.rms[0] - (c * c + a * a / 2.0).sqrt()).abs() < 1e-12,
+            "{w:?}"
+        );
+        assert!((w.max[0] - (c.abs() + a)).abs() < 1e-9, "{w:?}");
+        assert!((w.t_max[0] - 0.75).abs() < 1e-3, "{w:?}");
+        assert!((w.mean[1] - 0.25).abs() < 1e-15 && w.sd[1] < 1e-15, "{w:?}");
+        assert!((w.rms[1] - 0.25).abs() < 1e-15, "{w:?}");
+    }
 }

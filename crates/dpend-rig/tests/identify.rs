@@ -1153,3 +1153,172 @@ fn output_error_refinement_on_the_dfki_recordings() {
         "{on1:?} vs {file_on_1:?}"
     );
 }
+
+/// A log read from a shifted zero (`q_log = q + δ`, δ = (−0.05, 0.07) rad):
+/// the equation-error fit with offsets recovers δ and the parameters
+/// (which the plain fit gets wrong), and the replay with offsets recovers δ
+/// and brings the replay error down to the noise level.
+#[test]
+fn angle_offsets_of_a_synthetic_log_are_recovered() {
+    use dpend_rig::offsets::{fit_with_offsets, replay_offsets, shift_angles, OffsetOptions};
+    use dpend_rig::ReplayOptions;
+    let rig = other_rig();
+    let delta = [-0.05, 0.07];
+    let shift = |log: &Log| shift_angles(log, [-delta[0], -delta[1]]);
+    // Equation error.
+    let log = shift(&Log::parse(&synthetic_log(&rig, 7, 20.0), "synthetic.csv").unwrap());
+    let pre = Preprocess {
+        cutoff: 10.0,
+        ..Preprocess::default()
+    };
+    let known = Known::of(&rig);
+    let truth = base_parameters(&rig);
+    let plain = fit(&[prepare(&log, &known, &pre).unwrap()], &[]).unwrap();
+    let o = fit_with_offsets(
+        std::slice::from_ref(&log),
+        &known,
+        &pre,
+        &[],
+        &OffsetOptions::default(),
+    )
+    .unwrap();
+    eprintln!(
+        "offsets {:?} ± {:?}, sigma {} (without {}), {} iterations",
+        o.offsets, o.std_error, o.fit.sigma, o.sigma_without, o.iterations
+    );
+    for j in 0..2 {
+        assert!((o.offsets[0][j] - delta[j]).abs() < 1e-3, "{:?}", o.offsets);
+        assert!(o.std_error[0][j].unwrap() < 1e-3, "{:?}", o.std_error);
+    }
+    assert!((o.sigma_without - plain.sigma).abs() < 1e-12);
+    assert!(
+        o.fit.sigma < 0.5 * plain.sigma,
+        "{} {}",
+        o.fit.sigma,
+        plain.sigma
+    );
+    let rel = |th: &[f64; 9], j: usize| (th[j] / truth[j] - 1.0).abs();
+    for j in 0..9 {
+        assert!(
+            rel(&o.fit.theta, j) < 0.05,
+            "{}: {}",
+            BASE_KEYS[j],
+            rel(&o.fit.theta, j)
+        );
+    }
+    // The plain fit explains the offsets' gravity torque with wrong
+    // parameters.
+    let worst = (0..9).map(|j| rel(&plain.theta, j)).fold(0.0, f64::max);
+    assert!(worst > 0.1, "{worst}");
+
+    // Output error: the replay of a log whose torque is held row to row.
+    let log = shift(&Log::parse(&synthetic_zoh_log(&rig, 5, 10.0), "zoh.csv").unwrap());
+    let r = replay_offsets(
+        &rig,
+        &log,
+        &ReplayOptions::default(),
+        &OffsetOptions::default(),
+    )
+    .unwrap();
+    let plain = dpend_rig::replay(&rig, &log, &ReplayOptions::default()).unwrap();
+    eprintln!(
+        "replay offsets {:?} ± {:?}; whole {:?} (without {:?})",
+        r.offset, r.std_error, r.replay.whole.rms, plain.whole.rms
+    );
+    for j in 0..2 {
+        // Within the replay error itself (the torque noise makes it a
+        // random walk of a few mrad), not within the optimistic s.e.
+        assert!(
+            (r.offset[j] - delta[j]).abs() < r.replay.whole.rms[j],
+            "{:?}",
+            r.offset
+        );
+        // The noise on the angles is 6e-5 rad; the torque noise drives
+        // the rest.
+        assert!(r.replay.whole.rms[j] < 0.01, "{:?}", r.replay.whole);
+        assert!(plain.whole.rms[j] > 5.0 * r.replay.whole.rms[j]);
+    }
+}
+
+/// The DFKI recordings are read from a zero that is not the hanging
+/// equilibrium, and each from a different one. On trajectory_00 the
+/// equation-error and the output-error estimates (independent: torques
+/// explained from the filtered motion, against the motion replayed from the
+/// torques) agree to 0.015 rad (to 0.006 on link 2's offset from the
+/// vertical, δ1 + δ2), at about (−0.085, +0.11) rad, and with them the rig's
+/// file replays trajectory_00 at 0.025, 0.051 rad instead of 0.085, 0.114,
+/// with no bias left. On trajectory_01 both put q1's zero 0.01–0.035 rad
+/// below the hanging link and q2's 0.035–0.05 above, less than on
+/// trajectory_00, but they agree less well (by 0.024 rad on q1): there the
+/// model's other errors weigh more beside the offsets'.
+#[test]
+fn the_dfki_recordings_are_read_from_a_shifted_zero() {
+    use dpend_rig::offsets::{fit_with_offsets, replay_offsets, OffsetOptions};
+    use dpend_rig::ReplayOptions;
+    let prior = read_params(&repo("data/dfki/model_parameters.yml")).unwrap();
+    let known = Known::of(&prior);
+    let mut found = Vec::new();
+    for k in 0..2 {
+        let log = Log::read(&repo(&format!("data/dfki/trajectory_0{k}.csv"))).unwrap();
+        let o = fit_with_offsets(
+            std::slice::from_ref(&log),
+            &known,
+            &Preprocess::default(),
+            &[],
+            &OffsetOptions::default(),
+        )
+        .unwrap();
+        let r = replay_offsets(
+            &prior,
+            &log,
+            &ReplayOptions::default(),
+            &OffsetOptions::default(),
+        )
+        .unwrap();
+        let plain = dpend_rig::replay(&prior, &log, &ReplayOptions::default()).unwrap();
+        eprintln!(
+            "trajectory_0{k}: equation error {:?} ± {:?} (sigma {:.4} from {:.4}); output error \
+             {:?} ± {:?}: replay {:?} mean {:?} (without {:?} mean {:?})",
+            o.offsets[0],
+            o.std_error[0],
+            o.fit.sigma,
+            o.sigma_without,
+            r.offset,
+            r.std_error,
+            r.replay.whole.rms,
+            r.replay.whole.mean,
+            plain.whole.rms,
+            plain.whole.mean
+        );
+        // Each estimate lowers its own objective.
+        assert!(o.fit.sigma < 0.8 * o.sigma_without);
+        for j in 0..2 {
+            assert!(r.replay.whole.rms[j] < plain.whole.rms[j]);
+            assert!(r.replay.whole.mean[j].abs() < plain.whole.mean[j].abs());
+        }
+        found.push((o.offsets[0], r.offset, r.replay.whole));
+    }
+    let ((e0, oe0, w0), (e1, oe1, _)) = (found[0], found[1]);
+    // trajectory_00: the two methods agree.
+    for j in 0..2 {
+        assert!((e0[j] - oe0[j]).abs() < 0.015, "{e0:?} {oe0:?}");
+        assert!(w0.mean[j].abs() < 0.002, "{w0:?}");
+    }
+    assert!(
+        ((e0[0] + e0[1]) - (oe0[0] + oe0[1])).abs() < 0.006,
+        "{e0:?} {oe0:?}"
+    );
+    assert!((-0.095..-0.075).contains(&oe0[0]) && (0.09..0.12).contains(&oe0[1]));
+    assert!(w0.rms[0] < 0.03 && w0.rms[1] < 0.06, "{w0:?}");
+    // trajectory_01: the same signs, smaller offsets.
+    for x in [e1, oe1] {
+        assert!(
+            (-0.04..-0.005).contains(&x[0]) && (0.03..0.055).contains(&x[1]),
+            "{x:?}"
+        );
+        assert!(
+            x[0] > e0[0].max(oe0[0]) && x[1] < e0[1].min(oe0[1]),
+            "{x:?}"
+        );
+    }
+}
