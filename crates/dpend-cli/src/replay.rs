@@ -11,6 +11,7 @@ use crate::args::Format;
 use crate::error::{note, usage, Num, UsageError};
 use crate::output::{commit_all, Csv, Exporter, Json, Staged};
 use clap::{Args, ValueEnum};
+use dpend_rig::identify::sig;
 use dpend_rig::offsets::{replay_offsets, shift_angles, OffsetOptions};
 use dpend_rig::{
     read_params, replay as run_replay, Hold, Layout, Log, Method, Replay, ReplayOptions, RigError,
@@ -93,10 +94,6 @@ pub struct ReplayArgs {
 enum OffsetArg {
     Given([f64; 2]),
     Fit,
-}
-
-fn round_to(x: f64, q: f64) -> f64 {
-    (x / q).round() * q
 }
 
 /// The checked `--angle-offset`.
@@ -429,10 +426,10 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
                  q1 {} ± {} rad, q2 {} ± {} rad (q_log = q + offset; the ± takes the errors as \
                  independent, which they are not); the rows and errors below are the angles \
                  less them",
-                Num(round_to(d[0], 1e-5)),
-                se[0].map(|v| Num(round_to(v, 1e-6)).to_string()).unwrap_or("?".into()),
-                Num(round_to(d[1], 1e-5)),
-                se[1].map(|v| Num(round_to(v, 1e-6)).to_string()).unwrap_or("?".into()),
+                sig(d[0]),
+                se[0].map(sig).unwrap_or("?".into()),
+                sig(d[1]),
+                se[1].map(sig).unwrap_or("?".into()),
             )
             }
             (Some(d), None) => note!(
@@ -463,14 +460,17 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
             measured: [r.meas[0].clone(), r.meas[1].clone()],
             simulated: [r.sim[0].clone(), r.sim[1].clone()],
             title: format!(
-                "dpend replay: {} ({} torque, {}, {})",
+                "dpend replay: {} ({} torque, {}, {}{})",
                 args.log
                     .file_name()
                     .map(|n| n.to_string_lossy().into_owned())
                     .unwrap_or_default(),
                 opts.torque.name(),
                 opts.hold.name(),
-                opts.method.name()
+                opts.method.name(),
+                offset_used
+                    .map(|d| format!("; angle offsets {}, {} rad", sig(d[0]), sig(d[1])))
+                    .unwrap_or_default()
             ),
         };
         let theme = dpend_plot::Theme::default();

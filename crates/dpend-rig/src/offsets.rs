@@ -154,6 +154,20 @@ where
     Ok((x, res, cov, iterations))
 }
 
+/// The standard errors of the first `n` unknowns: `sqrt(σ̂² cov_ii)` with
+/// `σ̂² = ‖res‖² / (len − p)` for `p` unknowns in all (`None` where `cov`
+/// is missing or the value is not finite).
+fn std_errors(res: &[f64], p: usize, cov: Option<&DMatrix<f64>>, n: usize) -> Vec<Option<f64>> {
+    let dof = res.len().saturating_sub(p).max(1);
+    let s2 = res.iter().map(|e| e * e).sum::<f64>() / dof as f64;
+    (0..n)
+        .map(|i| {
+            cov.map(|c| (s2 * c[(i, i)]).sqrt())
+                .filter(|v| v.is_finite())
+        })
+        .collect()
+}
+
 /// The equation-error fit with each log's angle offsets estimated.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OffsetFit {
@@ -231,17 +245,11 @@ pub fn fit_with_offsets(
         opts,
     )?;
     let (data, f) = solve(&x)?;
-    let dof = res.len().saturating_sub(f.estimated.len() + x.len()).max(1);
-    let s2 = res.iter().map(|e| e * e).sum::<f64>() / dof as f64;
-    let se = |i: usize| {
-        cov.as_ref()
-            .map(|c| (s2 * c[(i, i)]).sqrt())
-            .filter(|v| v.is_finite())
-    };
+    let se = std_errors(&res, f.estimated.len() + x.len(), cov.as_ref(), x.len());
     Ok(OffsetFit {
         offsets: (0..logs.len()).map(|i| [x[2 * i], x[2 * i + 1]]).collect(),
         std_error: (0..logs.len())
-            .map(|i| [se(2 * i), se(2 * i + 1)])
+            .map(|i| [se[2 * i], se[2 * i + 1]])
             .collect(),
         fit: f,
         data,
@@ -293,16 +301,10 @@ pub fn replay_offsets(
     };
     let (x, res, cov, iterations) =
         levenberg_marquardt(|x| Ok(errors(&run(x)?)), &[0.0, 0.0], opts)?;
-    let dof = res.len().saturating_sub(2).max(1);
-    let s2 = res.iter().map(|e| e * e).sum::<f64>() / dof as f64;
-    let se = |i: usize| {
-        cov.as_ref()
-            .map(|c| (s2 * c[(i, i)]).sqrt())
-            .filter(|v| v.is_finite())
-    };
+    let se = std_errors(&res, 2, cov.as_ref(), 2);
     Ok(ReplayOffsets {
         offset: [x[0], x[1]],
-        std_error: [se(0), se(1)],
+        std_error: [se[0], se[1]],
         replay: run(&x)?,
         iterations,
     })
