@@ -211,7 +211,7 @@ fn residuals(data: &[Prepared], theta: &[f64; 9]) -> Vec<f64> {
 ///
 /// # Errors
 /// What [`prepare`] and [`fit`] refuse, at the start or at any offsets
-/// tried; [`RigError::Fit`] for options out of range.
+/// tried; [`RigError::Fit`] for no logs or options out of range.
 pub fn fit_with_offsets(
     logs: &[Log],
     known: &Known,
@@ -220,6 +220,11 @@ pub fn fit_with_offsets(
     opts: &OffsetOptions,
 ) -> Result<OffsetFit, RigError> {
     check_options(opts)?;
+    if logs.is_empty() {
+        return Err(RigError::Fit {
+            message: "angle offsets: no log to fit".into(),
+        });
+    }
     let shifted = |x: &[f64]| -> Vec<Log> {
         logs.iter()
             .enumerate()
@@ -331,4 +336,92 @@ fn check_options(o: &OffsetOptions) -> Result<(), RigError> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Refusals name what is wrong; nothing panics on an empty list.
+    #[test]
+    fn bad_options_and_no_logs_are_refused() {
+        let known = Known::of(&RigParams::dfki_c0());
+        let pre = Preprocess::default();
+        let msg =
+            |r: Result<OffsetFit, RigError>| r.err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(msg(fit_with_offsets(
+            &[],
+            &known,
+            &pre,
+            &[],
+            &OffsetOptions::default()
+        ))
+        .contains("no log"));
+        for (o, what) in [
+            (
+                OffsetOptions {
+                    max_iterations: 0,
+                    ..Default::default()
+                },
+                "max_iterations",
+            ),
+            (
+                OffsetOptions {
+                    tolerance: f64::NAN,
+                    ..Default::default()
+                },
+                "tolerance",
+            ),
+            (
+                OffsetOptions {
+                    step: 0.5,
+                    ..Default::default()
+                },
+                "step",
+            ),
+        ] {
+            assert!(
+                msg(fit_with_offsets(&[], &known, &pre, &[], &o)).contains(what),
+                "{what}"
+            );
+        }
+    }
+
+    /// `shift_angles` moves the angle columns of either layout and nothing
+    /// else.
+    #[test]
+    fn shift_angles_moves_only_the_angles() {
+        let rows = |header: &str, row: &str| {
+            let mut t = format!("{header}\n");
+            for k in 0..12 {
+                t.push_str(&format!("{},{row}\n", f64::from(k) * 0.01));
+            }
+            t
+        };
+        let plain = rows("time,pos1,pos2,vel1,vel2,tau1,tau2", "0.5,0.25,1,2,3,4");
+        let platform = rows(
+            "time,pos_meas1,pos_meas2,vel_meas1,vel_meas2,pos_filt1,pos_filt2,tau_meas1,tau_meas2",
+            "0.5,0.25,1,2,0.5,0.25,3,4",
+        );
+        for (text, angles) in [
+            (plain, vec!["pos1", "pos2"]),
+            (
+                platform,
+                vec!["pos_meas1", "pos_meas2", "pos_filt1", "pos_filt2"],
+            ),
+        ] {
+            let log = Log::parse(&text, "log.csv").unwrap_or_else(|e| panic!("{e}"));
+            let s = shift_angles(&log, [0.125, -0.5]);
+            for name in &log.names {
+                let (a, b) = (log.column(name), s.column(name));
+                match angles.iter().position(|n| n == name) {
+                    Some(i) => {
+                        let want = [0.375, 0.75][i % 2];
+                        assert!(b.is_some_and(|c| c.iter().all(|&v| v == want)), "{name}");
+                    }
+                    None => assert_eq!(a, b, "{name}"),
+                }
+            }
+        }
+    }
 }
