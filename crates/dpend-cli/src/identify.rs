@@ -14,7 +14,7 @@ use dpend_rig::identify::{
     torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status, TorqueRmse, BASE_KEYS,
     BASE_MEANING, BASE_UNITS,
 };
-use dpend_rig::offsets::{fit_with_offsets, OffsetOptions};
+use dpend_rig::offsets::{fit_with_offsets, replay_validation_with_offsets, OffsetOptions};
 use dpend_rig::refine::{refine_output_error, shooting, RefineOptions, Refined, SegmentStart};
 use dpend_rig::{read_params, write_params, Log, RigError, TorqueSource};
 use serde_json::json;
@@ -114,7 +114,7 @@ pub struct IdentifyArgs {
     /// Most Levenberg–Marquardt iterations of the refinement, 1 to 100000 (default 300).
     #[arg(long, value_name = "N")]
     pub max_iterations: Option<usize>,
-    /// Estimate each fitted log's angle offsets (an encoder zero away from the hanging equilibrium) beside the parameters; docs/identification.md, "Angle offsets". Validation logs are taken as logged.
+    /// Estimate each fitted log's angle offsets (an encoder zero away from the hanging equilibrium) beside the parameters; docs/identification.md, "Angle offsets". Validation logs are replayed as logged and with their own offsets fitted.
     #[arg(long, value_enum, default_value_t = AngleOffsetsArg::None)]
     pub angle_offsets: AngleOffsetsArg,
     /// Format of the report on stdout.
@@ -129,6 +129,9 @@ fn usage_of(e: RigError) -> anyhow::Error {
     UsageError(e.to_string()).into()
 }
 
+/// A validation replay with the log's offsets fitted, and the offsets.
+type OffsetReplay = Option<(ReplayValidation, [f64; 2])>;
+
 /// One validation log's result.
 struct Validation {
     data: Prepared,
@@ -137,6 +140,9 @@ struct Validation {
     replay: Option<ReplayValidation>,
     replay_prior: Option<ReplayValidation>,
     refined: Option<(TorqueRmse, Option<ReplayValidation>)>,
+    /// With `--angle-offsets fit`: the replays with the log's own offsets
+    /// fitted, each parameter set its own (fitted, refined, prior).
+    with_offsets: Option<[OffsetReplay; 3]>,
     also_fitted: bool,
 }
 
@@ -320,6 +326,14 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
                     torque_rmse(&d, &r.theta),
                     replay_validation(&log, p, pre.torque),
                 )
+            }),
+            with_offsets: (args.angle_offsets == AngleOffsetsArg::Fit).then(|| {
+                let with = |p: &RigParams| replay_validation_with_offsets(&log, p, pre.torque);
+                [
+                    with(&fitted),
+                    refined.as_ref().and_then(|(_, _, p)| with(p)),
+                    with(&prior),
+                ]
             }),
             also_fitted: args.logs.iter().any(|l| same_file(l, path)),
             data: d,
@@ -743,6 +757,25 @@ impl Report<'_> {
                     cell(&v.replay_prior)
                 );
             }
+            if self.validations.iter().any(|v| v.with_offsets.is_some()) {
+                let _ = writeln!(
+                    o,
+                    "\nthe same with each log's angle offsets fitted by the replay, for each \
+                     parameter set (dpend replay --angle-offset fit; RMS q1, q2, rad):"
+                );
+                for v in self.validations {
+                    let Some(w) = &v.with_offsets else { continue };
+                    let c = |r: &OffsetReplay| format!("{:<22} ", cell(&r.map(|x| x.0)));
+                    let _ = writeln!(
+                        o,
+                        "{:<36} {}{}{}",
+                        v.data.file,
+                        c(&w[0]),
+                        if refined { c(&w[1]) } else { String::new() },
+                        c(&w[2])
+                    );
+                }
+            }
         }
         let _ = writeln!(o, "\nwrote {}", self.args.output.display());
         o
@@ -795,6 +828,12 @@ impl Report<'_> {
                     "replay_prior": v.replay_prior.map(|r| json!({"rms_rad": r.rms, "mean_rad": r.mean})),
                     "rmse_refined": v.refined.as_ref().map(|r| rmse_json(&r.0)),
                     "replay_refined": v.refined.as_ref().and_then(|r| r.1).map(|r| json!({"rms_rad": r.rms, "mean_rad": r.mean})),
+                    "replay_with_offsets": v.with_offsets.map(|w| {
+                        let one = |r: OffsetReplay| r.map(|(r, d)| {
+                            json!({"rms_rad": r.rms, "mean_rad": r.mean, "offset_rad": d})
+                        });
+                        json!({"fitted": one(w[0]), "refined": one(w[1]), "prior": one(w[2])})
+                    }),
                 })
             })
             .collect();

@@ -357,6 +357,23 @@ fn angle_offsets_fitted_with_the_parameters() {
         );
         assert!((mr - mp).abs() < 1e-3 && mp.abs() > 0.07, "{val}");
     }
+    // With trajectory_00's own offsets fitted for each set: the refined fit
+    // replays it better than the file (0.0237, 0.0458 against 0.0247,
+    // 0.0514), with no bias left.
+    let w = &val["replay_with_offsets"];
+    for j in 0..2 {
+        let (r, p) = (
+            num(&w["refined"]["rms_rad"][j]),
+            num(&w["prior"]["rms_rad"][j]),
+        );
+        assert!(r < p, "{w}");
+        assert!((p - [0.0247, 0.0514][j]).abs() < 5e-4, "{w}");
+        assert!(num(&w["prior"]["mean_rad"][j]).abs() < 0.002, "{w}");
+    }
+    assert!(
+        (num(&w["prior"]["offset_rad"][0]) + 0.080).abs() < 0.002,
+        "{w}"
+    );
     let text = std::fs::read_to_string(&out).expect("file");
     assert!(
         text.contains("# angle offsets estimated with the parameters"),

@@ -315,6 +315,29 @@ pub fn replay_offsets(
     })
 }
 
+/// [`crate::identify::replay_validation`] with the log's angle offsets
+/// fitted first ([`replay_offsets`], `dpend replay --angle-offset fit`'s
+/// defaults): the whole record's RMS and mean error of the log less its
+/// offsets, and the offsets. `None` when a replay cannot be run.
+pub fn replay_validation_with_offsets(
+    log: &Log,
+    params: &RigParams,
+    torque: crate::TorqueSource,
+) -> Option<(crate::identify::ReplayValidation, [f64; 2])> {
+    let opts = ReplayOptions {
+        torque,
+        ..ReplayOptions::default()
+    };
+    let r = replay_offsets(params, log, &opts, &OffsetOptions::default()).ok()?;
+    Some((
+        crate::identify::ReplayValidation {
+            rms: r.replay.whole.rms,
+            mean: r.replay.whole.mean,
+        },
+        r.offset,
+    ))
+}
+
 fn check_options(o: &OffsetOptions) -> Result<(), RigError> {
     let bad = |message: String| Err(RigError::Fit { message });
     if o.max_iterations == 0 || o.max_iterations > 10_000 {
