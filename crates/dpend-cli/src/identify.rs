@@ -11,8 +11,8 @@ use clap::{Args, ValueEnum};
 use dpend::models::RigParams;
 use dpend_rig::identify::{
     base_parameters, fit, fitted_params, parse_fix, prepare, provenance, replay_validation, sig,
-    torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status, TorqueRmse, BASE_KEYS,
-    BASE_MEANING, BASE_UNITS,
+    status_lines, torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status,
+    TorqueRmse, BASE_KEYS, BASE_MEANING, BASE_UNITS,
 };
 use dpend_rig::offsets::{fit_with_offsets, replay_validation_with_offsets, OffsetOptions};
 use dpend_rig::refine::{refine_output_error, shooting, RefineOptions, Refined, SegmentStart};
@@ -403,19 +403,6 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
 /// The fitted file's header with the refinement: the status lines of the
 /// refined estimate replace the equation-error fit's.
 fn refined_header(header: &str, o: &RefineOptions, r: &Refined) -> String {
-    let rig_key = ["I1", "I2", "Ir", "r1", "r2", "b1", "b2", "cf1", "cf2"];
-    let pick = |st: Status| -> Vec<String> {
-        (0..9)
-            .filter(|&j| r.status[j] == st)
-            .map(|j| {
-                if rig_key[j] == BASE_KEYS[j] {
-                    rig_key[j].to_string()
-                } else {
-                    format!("{} (from {})", rig_key[j], BASE_KEYS[j])
-                }
-            })
-            .collect()
-    };
     let mut h = String::new();
     for line in header.lines() {
         if line.starts_with("fitted:")
@@ -439,19 +426,7 @@ fn refined_header(header: &str, o: &RefineOptions, r: &Refined) -> String {
                 sig(r.rms_start[1]),
                 sig(r.rms[1])
             ));
-            for (st, what) in [
-                (Status::Fitted, "fitted"),
-                (Status::Fixed, "held at given values"),
-                (
-                    Status::AtBound,
-                    "held at 0 (the best estimate within the allowed ranges)",
-                ),
-            ] {
-                let v = pick(st);
-                if !v.is_empty() {
-                    h.push_str(&format!("{what}: {}\n", v.join(", ")));
-                }
-            }
+            h.push_str(&status_lines(&r.status));
         }
     }
     h

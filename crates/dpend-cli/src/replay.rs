@@ -349,23 +349,23 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
     let log = Log::read(&args.log).map_err(rig_err)?;
     let pendulum_warnings = params.pendulum().map(|p| p.warnings()).unwrap_or_default();
     // With offsets, the log's angles less them are replayed (and written).
-    let (r, fitted_offset) = match offset {
-        None => (run_replay(&params, &log, &opts).map_err(rig_err)?, None),
+    // `fitted`: the fit's standard errors and iterations.
+    let (r, offset_used, fitted) = match offset {
+        None => (
+            run_replay(&params, &log, &opts).map_err(rig_err)?,
+            None,
+            None,
+        ),
         Some(OffsetArg::Given(d)) => (
             run_replay(&params, &shift_angles(&log, d), &opts).map_err(rig_err)?,
+            Some(d),
             None,
         ),
         Some(OffsetArg::Fit) => {
             let f =
                 replay_offsets(&params, &log, &opts, &OffsetOptions::default()).map_err(rig_err)?;
-            let se = f.std_error;
-            (f.replay, Some((f.offset, se, f.iterations)))
+            (f.replay, Some(f.offset), Some((f.std_error, f.iterations)))
         }
-    };
-    let offset_used: Option<[f64; 2]> = match offset {
-        None => None,
-        Some(OffsetArg::Given(d)) => Some(d),
-        Some(OffsetArg::Fit) => fitted_offset.map(|f| f.0),
     };
 
     if !args.quiet {
@@ -419,8 +419,8 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
                 );
             }
         }
-        match (offset_used, fitted_offset) {
-            (Some(d), Some((_, se, it))) => {
+        match (offset_used, fitted) {
+            (Some(d), Some((se, it))) => {
                 note!(
                 "angle offsets fitted by the replay error ({it} Levenberg–Marquardt iterations): \
                  q1 {} ± {} rad, q2 {} ± {} rad (q_log = q + offset; the ± takes the errors as \
@@ -445,14 +445,7 @@ pub fn replay(args: &ReplayArgs) -> anyhow::Result<()> {
         }
     }
 
-    let meta = meta(
-        args,
-        &log,
-        &r,
-        &params,
-        offset_used,
-        fitted_offset.is_some(),
-    );
+    let meta = meta(args, &log, &r, &params, offset_used, fitted.is_some());
     let mut files = Vec::new();
     if let Some(f) = png_file {
         let fig = dpend_plot::ReplayPlot {

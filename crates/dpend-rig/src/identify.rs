@@ -239,6 +239,18 @@ pub struct Prepared {
 }
 
 impl Prepared {
+    /// The residual `Y θ − τ` of sample `k`'s equation `e` (0 the
+    /// shoulder's, 1 the elbow's), N m.
+    #[inline]
+    pub fn residual(&self, k: usize, e: usize, theta: &[f64; 9]) -> f64 {
+        self.y[k][e]
+            .iter()
+            .zip(theta)
+            .map(|(y, t)| y * t)
+            .sum::<f64>()
+            - self.tau[e][k]
+    }
+
     /// The samples kept.
     pub fn len(&self) -> usize {
         self.t.len()
@@ -898,8 +910,7 @@ pub fn fit(data: &[Prepared], fix: &[(usize, f64)]) -> Result<Fit, RigError> {
             for (k, rows) in d.y.iter().enumerate() {
                 let mut gk = vec![0.0; p];
                 for (e, row) in rows.iter().enumerate() {
-                    let res: f64 =
-                        row.iter().zip(&theta).map(|(a, b)| a * b).sum::<f64>() - d.tau[e][k];
+                    let res = d.residual(k, e, &theta);
                     for (a, &j) in est.iter().enumerate() {
                         gk[a] += row[j] / scale[j] * res;
                     }
@@ -1062,6 +1073,37 @@ pub fn fitted_params(theta: &[f64; 9], prior: &RigParams) -> Result<RigParams, R
     Ok(rig)
 }
 
+/// A parameter file's header lines saying which of the rig's keys were
+/// fitted, held at given values and held at 0, by `status` (each with the
+/// base parameter it comes from where the two differ: `I1 (from L1)`).
+pub fn status_lines(status: &[Status; 9]) -> String {
+    let rig_key = ["I1", "I2", "Ir", "r1", "r2", "b1", "b2", "cf1", "cf2"];
+    let mut h = String::new();
+    for (st, what) in [
+        (Status::Fitted, "fitted"),
+        (Status::Fixed, "held at given values"),
+        (
+            Status::AtBound,
+            "held at 0 (the best estimate within the allowed ranges)",
+        ),
+    ] {
+        let keys: Vec<String> = (0..9)
+            .filter(|&j| status[j] == st)
+            .map(|j| {
+                if rig_key[j] == BASE_KEYS[j] {
+                    rig_key[j].to_string()
+                } else {
+                    format!("{} (from {})", rig_key[j], BASE_KEYS[j])
+                }
+            })
+            .collect();
+        if !keys.is_empty() {
+            h.push_str(&format!("{what}: {}\n", keys.join(", ")));
+        }
+    }
+    h
+}
+
 /// The header comment of a fitted parameter file: where each value came
 /// from (`logs` fitted with `pre`, held values, bounds, and the `prior`
 /// file's keys).
@@ -1080,34 +1122,7 @@ pub fn provenance(logs: &[&str], prior: &str, pre: &Preprocess, fit: &Fit) -> St
         fit.equations,
         sig(fit.sigma)
     ));
-    let rig_key = ["I1", "I2", "Ir", "r1", "r2", "b1", "b2", "cf1", "cf2"];
-    let pick = |st: Status| -> Vec<String> {
-        (0..9)
-            .filter(|&j| fit.status[j] == st)
-            .map(|j| {
-                if rig_key[j] == BASE_KEYS[j] {
-                    rig_key[j].to_string()
-                } else {
-                    format!("{} (from {})", rig_key[j], BASE_KEYS[j])
-                }
-            })
-            .collect()
-    };
-    let fitted = pick(Status::Fitted);
-    if !fitted.is_empty() {
-        h.push_str(&format!("fitted: {}\n", fitted.join(", ")));
-    }
-    let fixed = pick(Status::Fixed);
-    if !fixed.is_empty() {
-        h.push_str(&format!("held at given values: {}\n", fixed.join(", ")));
-    }
-    let bound = pick(Status::AtBound);
-    if !bound.is_empty() {
-        h.push_str(&format!(
-            "held at 0 (the best estimate within the allowed ranges): {}\n",
-            bound.join(", ")
-        ));
-    }
+    h.push_str(&status_lines(&fit.status));
     h.push_str(
         "  with L1 = I1 + m2 l1², mr1 = m1 r1 + m2 l1, mr2 = m2 r2 and the prior's m1, m2, l1\n",
     );
@@ -1132,11 +1147,10 @@ pub struct TorqueRmse {
 pub fn torque_rmse(data: &Prepared, theta: &[f64; 9]) -> TorqueRmse {
     let mut ss = [0.0; 2];
     let n = data.y.len().min(data.tau[0].len()).min(data.tau[1].len());
-    for (k, r) in data.y.iter().take(n).enumerate() {
-        for e in 0..2 {
-            let pred: f64 = r[e].iter().zip(theta).map(|(y, t)| y * t).sum();
-            let d = pred - data.tau[e][k];
-            ss[e] += d * d;
+    for k in 0..n {
+        for (e, s) in ss.iter_mut().enumerate() {
+            let d = data.residual(k, e, theta);
+            *s += d * d;
         }
     }
     let n = n.max(1) as f64;

@@ -82,7 +82,8 @@ impl Default for OffsetOptions {
 }
 
 /// A Levenberg–Marquardt result: the minimiser, its residual, `(JᵀJ)⁻¹`
-/// there (`None` if singular) and the iterations used.
+/// with the Jacobian at the minimiser (`None` if singular) and the
+/// iterations used.
 type Minimum = (Vec<f64>, Vec<f64>, Option<DMatrix<f64>>, usize);
 
 /// Levenberg–Marquardt on `r(x)` with a central-difference Jacobian.
@@ -140,6 +141,7 @@ where
                 cost = ct;
                 lambda = (lambda / 10.0).max(1e-12);
                 moved = true;
+                jac = jacobian(&x)?;
                 break;
             }
             lambda *= 10.0;
@@ -147,7 +149,6 @@ where
         if !moved || small {
             break;
         }
-        jac = jacobian(&x)?;
     }
     let jtj = jac.transpose() * &jac;
     let cov = jtj.try_inverse();
@@ -191,18 +192,13 @@ pub struct OffsetFit {
     pub iterations: usize,
 }
 
-/// The residuals `τ − Y θ` of every equation of `data`, N m.
+/// The residuals `Y θ − τ` of every equation of `data`, N m.
 fn residuals(data: &[Prepared], theta: &[f64; 9]) -> Vec<f64> {
-    let mut r = Vec::new();
-    for d in data {
-        for (k, row) in d.y.iter().enumerate() {
-            for e in 0..2 {
-                let pred: f64 = row[e].iter().zip(theta).map(|(y, t)| y * t).sum();
-                r.push(d.tau[e][k] - pred);
-            }
-        }
-    }
-    r
+    data.iter()
+        .flat_map(|d| {
+            (0..d.y.len()).flat_map(move |k| (0..2).map(move |e| d.residual(k, e, theta)))
+        })
+        .collect()
 }
 
 /// [`fit`] on `logs`, with two angle offsets per log estimated beside the
@@ -231,25 +227,26 @@ pub fn fit_with_offsets(
             .map(|(i, l)| shift_angles(l, [x[2 * i], x[2 * i + 1]]))
             .collect()
     };
-    let solve = |x: &[f64]| -> Result<(Vec<Prepared>, Fit), RigError> {
-        let data = shifted(x)
+    let solve = |x: &[f64]| -> Result<(Vec<Log>, Vec<Prepared>, Fit), RigError> {
+        let logs = shifted(x);
+        let data = logs
             .iter()
             .map(|l| prepare(l, known, pre))
             .collect::<Result<Vec<_>, _>>()?;
         let f = fit(&data, fix)?;
-        Ok((data, f))
+        Ok((logs, data, f))
     };
     let x0 = vec![0.0; 2 * logs.len()];
-    let sigma_without = solve(&x0)?.1.sigma;
+    let sigma_without = solve(&x0)?.2.sigma;
     let (x, res, cov, iterations) = levenberg_marquardt(
         |x| {
-            let (data, f) = solve(x)?;
+            let (_, data, f) = solve(x)?;
             Ok(residuals(&data, &f.theta))
         },
         &x0,
         opts,
     )?;
-    let (data, f) = solve(&x)?;
+    let (shifted_logs, data, f) = solve(&x)?;
     let se = std_errors(&res, f.estimated.len() + x.len(), cov.as_ref(), x.len());
     Ok(OffsetFit {
         offsets: (0..logs.len()).map(|i| [x[2 * i], x[2 * i + 1]]).collect(),
@@ -258,7 +255,7 @@ pub fn fit_with_offsets(
             .collect(),
         fit: f,
         data,
-        logs: shifted(&x),
+        logs: shifted_logs,
         sigma_without,
         iterations,
     })

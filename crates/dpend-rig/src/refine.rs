@@ -682,9 +682,7 @@ pub fn refine_output_error(
             for d in eq {
                 for (k, rows) in d.y.iter().enumerate() {
                     for (e, row) in rows.iter().enumerate() {
-                        let res: f64 = row.iter().zip(&m0.theta).map(|(y, t)| y * t).sum::<f64>()
-                            - d.tau[e][k]
-                            - m0.offset[e];
+                        let res = d.residual(k, e, &m0.theta) - m0.offset[e];
                         let mut jrow = vec![0.0; ng];
                         for (c, &j) in lay.free.iter().enumerate() {
                             jrow[c] = row[j];
@@ -867,10 +865,9 @@ pub fn refine_output_error(
 /// `Σ |Y θ − τ − offset|²` over a prepared log's samples.
 fn torque_ss(d: &Prepared, theta: &[f64; 9], offset: [f64; 2]) -> f64 {
     let mut ss = 0.0;
-    for (k, rows) in d.y.iter().enumerate() {
-        for (e, row) in rows.iter().enumerate() {
-            let r =
-                row.iter().zip(theta).map(|(y, t)| y * t).sum::<f64>() - d.tau[e][k] - offset[e];
+    for k in 0..d.y.len() {
+        for (e, o) in offset.iter().enumerate() {
+            let r = d.residual(k, e, theta) - o;
             ss += r * r;
         }
     }
