@@ -14,7 +14,9 @@ use dpend_rig::identify::{
     status_lines, torque_rmse, Fit, Known, Prepared, Preprocess, ReplayValidation, Status,
     TorqueRmse, BASE_KEYS, BASE_MEANING, BASE_UNITS,
 };
-use dpend_rig::offsets::{fit_with_offsets, replay_validation_with_offsets, OffsetOptions};
+use dpend_rig::offsets::{
+    fit_with_offsets, replay_validation_with_offsets, torque_rmse_with_offsets, OffsetOptions,
+};
 use dpend_rig::refine::{refine_output_error, shooting, RefineOptions, Refined, SegmentStart};
 use dpend_rig::{read_params, write_params, Log, RigError, TorqueSource};
 use serde_json::json;
@@ -131,6 +133,8 @@ fn usage_of(e: RigError) -> anyhow::Error {
 
 /// A validation replay with the log's offsets fitted, and the offsets.
 type OffsetReplay = Option<(ReplayValidation, [f64; 2])>;
+/// A validation torque RMSE with the log's offsets fitted, and the offsets.
+type OffsetTorque = Option<(TorqueRmse, [f64; 2])>;
 
 /// One validation log's result.
 struct Validation {
@@ -143,6 +147,9 @@ struct Validation {
     /// With `--angle-offsets fit`: the replays with the log's own offsets
     /// fitted, each parameter set its own (fitted, refined, prior).
     with_offsets: Option<[OffsetReplay; 3]>,
+    /// With `--angle-offsets fit`: the torque RMSEs with the log's own
+    /// offsets fitted by equation error, each parameter set its own.
+    torque_with_offsets: Option<[OffsetTorque; 3]>,
     also_fitted: bool,
 }
 
@@ -333,6 +340,14 @@ pub fn identify(args: &IdentifyArgs) -> anyhow::Result<()> {
                     with(&fitted),
                     refined.as_ref().and_then(|(_, _, p)| with(p)),
                     with(&prior),
+                ]
+            }),
+            torque_with_offsets: (args.angle_offsets == AngleOffsetsArg::Fit).then(|| {
+                let with = |t: &[f64; 9]| torque_rmse_with_offsets(&log, &known, &pre, t);
+                [
+                    with(&result.theta),
+                    refined.as_ref().and_then(|(_, r, _)| with(&r.theta)),
+                    with(&theta_prior),
                 ]
             }),
             also_fitted: args.logs.iter().any(|l| same_file(l, path)),
@@ -750,6 +765,29 @@ impl Report<'_> {
                         c(&w[2])
                     );
                 }
+                let _ = writeln!(
+                    o,
+                    "and the torque RMSE with each log's angle offsets fitted by equation error, \
+                     for each parameter set (N m, shoulder, elbow, total):"
+                );
+                for v in self.validations {
+                    let Some(w) = &v.torque_with_offsets else {
+                        continue;
+                    };
+                    let c = |r: &OffsetTorque| match r {
+                        Some((e, _)) => format!("{:<26} ", row(e)),
+                        None => format!("{:<26} ", "(failed)"),
+                    };
+                    let _ = writeln!(
+                        o,
+                        "{:<36} {:>8}   {}{}{}",
+                        v.data.file,
+                        v.data.len(),
+                        c(&w[0]),
+                        if refined { c(&w[1]) } else { String::new() },
+                        c(&w[2])
+                    );
+                }
             }
         }
         let _ = writeln!(o, "\nwrote {}", self.args.output.display());
@@ -806,6 +844,14 @@ impl Report<'_> {
                     "replay_with_offsets": v.with_offsets.map(|w| {
                         let one = |r: OffsetReplay| r.map(|(r, d)| {
                             json!({"rms_rad": r.rms, "mean_rad": r.mean, "offset_rad": d})
+                        });
+                        json!({"fitted": one(w[0]), "refined": one(w[1]), "prior": one(w[2])})
+                    }),
+                    "rmse_with_offsets": v.torque_with_offsets.map(|w| {
+                        let one = |r: OffsetTorque| r.map(|(e, d)| {
+                            let mut j = rmse_json(&e);
+                            j["offset_rad"] = json!(d);
+                            j
                         });
                         json!({"fitted": one(w[0]), "refined": one(w[1]), "prior": one(w[2])})
                     }),

@@ -374,6 +374,21 @@ fn angle_offsets_fitted_with_the_parameters() {
         (num(&w["prior"]["offset_rad"][0]) + 0.080).abs() < 0.002,
         "{w}"
     );
+    // And the torques with trajectory_00's own offsets fitted by equation
+    // error for each set: the least squares explains them better than the
+    // file (0.0694 against 0.0735 N m), the refinement worse (0.111): with
+    // the log's zero set aside, no one set beats the file at both.
+    let t = &val["rmse_with_offsets"];
+    let tot = |k: &str| num(&t[k]["total"]);
+    assert!((tot("prior") - 0.0735).abs() < 5e-4, "{t}");
+    assert!(tot("fitted") < tot("prior"), "{t}");
+    assert!(tot("refined") > tot("prior"), "{t}");
+    assert!(tot("prior") < 0.6 * num(&val["rmse_prior"]["total"]), "{t}");
+    for k in ["fitted", "refined", "prior"] {
+        let d = &t[k]["offset_rad"];
+        assert!((num(&d[0]) + 0.088).abs() < 0.003, "{t}");
+        assert!((num(&d[1]) - 0.114).abs() < 0.003, "{t}");
+    }
     let text = std::fs::read_to_string(&out).expect("file");
     assert!(
         text.contains("# angle offsets estimated with the parameters"),

@@ -335,6 +335,31 @@ pub fn replay_validation_with_offsets(
     ))
 }
 
+/// [`crate::identify::torque_rmse`] with the log's angle offsets fitted
+/// first, by equation error with the parameters `theta` held: the offsets
+/// that minimise the torque residual of `log` less them (prepared as
+/// [`prepare`] does), and that RMSE. The torque-side twin of
+/// [`replay_validation_with_offsets`]: the offsets are the log's (its
+/// encoders' zero), not the parameters', so each parameter set is judged
+/// on the log read from the zero that suits it best. `None` when the log
+/// cannot be prepared at some offsets tried.
+pub fn torque_rmse_with_offsets(
+    log: &Log,
+    known: &Known,
+    pre: &Preprocess,
+    theta: &[f64; 9],
+) -> Option<(crate::identify::TorqueRmse, [f64; 2])> {
+    let data = |x: &[f64]| prepare(&shift_angles(log, [x[0], x[1]]), known, pre);
+    let (x, _, _, _) = levenberg_marquardt(
+        |x| Ok(residuals(std::slice::from_ref(&data(x)?), theta)),
+        &[0.0, 0.0],
+        &OffsetOptions::default(),
+    )
+    .ok()?;
+    let d = data(&x).ok()?;
+    Some((crate::identify::torque_rmse(&d, theta), [x[0], x[1]]))
+}
+
 fn check_options(o: &OffsetOptions) -> Result<(), RigError> {
     let bad = |message: String| Err(RigError::Fit { message });
     if o.max_iterations == 0 || o.max_iterations > 10_000 {

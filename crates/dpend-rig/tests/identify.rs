@@ -1211,6 +1211,22 @@ fn angle_offsets_of_a_synthetic_log_are_recovered() {
     let worst = (0..9).map(|j| rel(&plain.theta, j)).fold(0.0, f64::max);
     assert!(worst > 0.1, "{worst}");
 
+    // The validation side: the true parameters held, the log's offsets
+    // fitted by equation error. The torque RMSE falls to the fit's own
+    // residual level and the offsets come back as the fit's did.
+    let (held, d) =
+        dpend_rig::offsets::torque_rmse_with_offsets(&log, &known, &pre, &truth).unwrap();
+    let logged = torque_rmse(&prepare(&log, &known, &pre).unwrap(), &truth);
+    eprintln!(
+        "held: offsets {d:?}, RMSE {:?} (as logged {:?})",
+        held, logged
+    );
+    for j in 0..2 {
+        assert!((d[j] - delta[j]).abs() < 1e-3, "{d:?}");
+    }
+    assert!(held.total < 0.2 * logged.total, "{held:?} {logged:?}");
+    assert!(held.total < 1.5 * o.fit.sigma, "{held:?} {}", o.fit.sigma);
+
     // Output error: the replay of a log whose torque is held row to row.
     let log = shift(&Log::parse(&synthetic_zoh_log(&rig, 5, 10.0), "zoh.csv").unwrap());
     let r = replay_offsets(
