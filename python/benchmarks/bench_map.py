@@ -15,6 +15,9 @@ binary first,
     PROFILE=release ./python/dev.sh && cargo build --release -p dpend-cli
     PYTHONPATH=python python python/benchmarks/bench_map.py
 
+The one-thread runs are repeated with the lanes capped at AVX2
+(DPEND_SIMD=avx2), so an AVX-512 machine also measures the AVX2 kernel.
+
 Options: --n (grid side, 256), --steps (1000), --repeat (3), --skip-numpy,
 --skip-dask, --dpend-bin PATH (default $DPEND_BIN or target/release/dpend).
 """
@@ -173,7 +176,10 @@ def main() -> None:
     binary = dpend_bin(a.dpend_bin)
     # The four runs in turn, `repeat` rounds, the best of each: a burst of
     # load from elsewhere then hits them alike.
-    times: dict[str, list[float]] = {"map": [], "map1": [], "cli": [], "cli1": []}
+    # The one-thread runs also with the lanes capped at AVX2 (DPEND_SIMD=avx2:
+    # the AVX2 kernel's speed on an AVX-512 machine; the same run elsewhere).
+    env1v3 = dict(env1, DPEND_SIMD="avx2")
+    times: dict[str, list[float]] = {"map": [], "map1": [], "cli": [], "cli1": [], "map1v3": [], "cli1v3": []}
     with tempfile.TemporaryDirectory() as d:
         npy = Path(d) / "e.npy"
         cmd = [str(binary), "map", "final", f"--x=theta1=-3.14:3.14:{n}", f"--y=theta2=-3.14:3.14:{n}",
@@ -184,17 +190,24 @@ def main() -> None:
             out = subprocess.run([sys.executable, "-c", ONE_THREAD, json.dumps(kw), "1"],
                                  capture_output=True, text=True, env=env1, check=True)
             times["map1"].append(float(out.stdout.split()[-1]))
+            out = subprocess.run([sys.executable, "-c", ONE_THREAD, json.dumps(kw), "1"],
+                                 capture_output=True, text=True, env=env1v3, check=True)
+            times["map1v3"].append(float(out.stdout.split()[-1]))
             times["cli"].append(best(lambda: subprocess.run(cmd, check=True), 1)[0])
             times["cli1"].append(best(lambda: subprocess.run(cmd, check=True, env=env1), 1)[0])
+            times["cli1v3"].append(best(lambda: subprocess.run(cmd, check=True, env=env1v3), 1)[0])
         same = np.load(npy).tobytes() == r.values.tobytes()
     t_map, t_map1, t_cli, t_cli1 = (min(times[k]) for k in ("map", "map1", "cli", "cli1"))
     rows.append(("dpend.map", threads(), t_map, ""))
     rows.append(("dpend.map", 1, t_map1, "RAYON_NUM_THREADS=1"))
     rows.append(("dpend map (CLI)", threads(), t_cli, f"process + NPY; == dpend.map bit for bit: {same}"))
     rows.append(("dpend map (CLI)", 1, t_cli1, "RAYON_NUM_THREADS=1"))
+    rows.append(("dpend.map, AVX2 lanes", 1, min(times["map1v3"]), "RAYON_NUM_THREADS=1 DPEND_SIMD=avx2"))
+    rows.append(("dpend map (CLI), AVX2 lanes", 1, min(times["cli1v3"]), "RAYON_NUM_THREADS=1 DPEND_SIMD=avx2"))
 
     if not a.skip_numpy:
-        t_np, ynp = best(lambda: numpy_rk4(n, steps, dt), 1)
+        # The best of as many runs as dpend's rows get: a fair ratio.
+        t_np, ynp = best(lambda: numpy_rk4(n, steps, dt), a.repeat)
         diff = np.abs(ynp - r.values).max(axis=-1)
         agree = float(np.mean(diff < 1e-6))
         rows.append(("NumPy RK4 (this script)", 1, t_np, f"{agree:.0%} of members within 1e-6 of dpend, median |diff| {np.median(diff):.1e} (round-off, grown by chaos)"))
@@ -218,10 +231,13 @@ def main() -> None:
             overhead = (t_tiny - t_tiny_local) / 64
 
     print()
-    print(f"{'':26} {'threads':>7} {'time (s)':>9} {'Mstep/s':>8} {'Mstep/s/thr':>11}  note")
+    print(f"{'':28} {'threads':>7} {'time (s)':>9} {'Mstep/s':>8} {'Mstep/s/thr':>11}  note")
     for what, th, t, note in rows:
         rate = work / t / 1e6
-        print(f"{what:26} {th:7d} {t:9.3f} {rate:8.1f} {rate / th:11.1f}  {note}")
+        print(f"{what:28} {th:7d} {t:9.3f} {rate:8.1f} {rate / th:11.1f}  {note}")
+    if not a.skip_numpy:
+        per_core = ", ".join(f"{what} {t_np / t:.1f}x" for what, th, t, _ in rows if th == 1 and "NumPy" not in what)
+        print(f"per core against NumPy (one thread each): {per_core}")
     if dask_rows:
         print()
         print(f"dpend.dask.map, LocalCluster: 2 worker processes x 1 thread, RAYON_NUM_THREADS={per_worker} each")

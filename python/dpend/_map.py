@@ -157,8 +157,13 @@ Raises:
     ValueError / TypeError for a bad argument, naming it (the CLI's
     messages): an axis with N = 0 or over 65536, a grid whose values
     would take more than 1 GiB in memory (use `shard`, or `dpend map`),
-    an option that does not apply to `kind`, ...
+    an option that does not apply to `kind`, a DPEND_SIMD environment
+    variable other than auto, avx512, avx2 or baseline, ...
     KeyboardInterrupt on Ctrl-C.
+
+The lanes run on the widest vectors the CPU has (AVX-512, else AVX2);
+DPEND_SIMD=avx2 or baseline caps them (read at the process's first map):
+the speed changes, never the bits.
 
 Example:
     >>> r = dpend.map("flip", x=("theta1", -3, 3, 200), y=("theta2", -3, 3, 200), t_end=10)

@@ -403,3 +403,24 @@ def test_a_map_releases_the_gil():
     assert ticks > 0.2 * took / 0.001, f"{ticks} ticks in {took:.2f} s"
     # And the result is the map's, undisturbed.
     assert out["r"] == dpend.map("flip", **kw)
+
+
+def test_a_bad_simd_cap_is_refused_as_the_cli_refuses_it(tmp_path, monkeypatch):
+    """DPEND_SIMD outside its table: ValueError naming it (the CLI: exit 2,
+    the same words); a valid cap changes nothing in the values."""
+    grid = dict(x=("theta1", -3.0, 3.0, 8), y=("theta2", -3.0, 3.0, 8), t_end=2.0)
+    want = dpend.map("final", **grid).values
+    monkeypatch.setenv("DPEND_SIMD", "sse9")
+    with pytest.raises(ValueError, match=r'DPEND_SIMD="sse9".*auto, avx512, avx2 or baseline'):
+        dpend.map("final", **grid)
+    out = subprocess.run(
+        [str(dpend_bin()), "map", "final", "--x=theta1=-3:3:8", "--y=theta2=-3:3:8", "--t-end", "2",
+         "-o", str(tmp_path / "m.npy")],
+        capture_output=True, text=True, env=dict(os.environ),
+    )
+    assert out.returncode == 2 and 'DPEND_SIMD="sse9"' in out.stderr, out.stderr
+    assert not (tmp_path / "m.npy").exists()
+    monkeypatch.setenv("DPEND_SIMD", "baseline")
+    # (The cap in force was fixed at this process's first map; the check
+    # still runs and accepts the value.)
+    assert same_bits(dpend.map("final", **grid).values, want)

@@ -110,6 +110,12 @@ pub fn main() -> ExitCode {
             };
         }
     };
+    // A bad vector-instruction cap is refused before any work (the engine
+    // would otherwise quietly ignore it).
+    if let Err(e) = dpend_ensemble::simd::from_env() {
+        note!("error: {e}");
+        return ExitCode::from(2);
+    }
     let result = match &cli.command {
         cli::Command::Presets => presets(),
         cli::Command::Simulate(args) => simulate::simulate(args),

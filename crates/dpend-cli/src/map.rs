@@ -1127,13 +1127,14 @@ pub fn map(args: &MapArgs) -> anyhow::Result<()> {
     commit_all(files)?;
     if !args.quiet {
         note!(
-            "map {}: {} x {} rows {}..{} in {:.2} s -> {}",
+            "map {}: {} x {} rows {}..{} in {:.2} s ({} lanes) -> {}",
             args.kind.name(),
             x.n,
             y.n,
             rows.start,
             rows.end,
             started.elapsed().as_secs_f64(),
+            dpend_ensemble::simd::name(),
             args.output.display()
         );
     }

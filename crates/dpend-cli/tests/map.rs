@@ -986,3 +986,58 @@ fn indicator_maps() {
         assert!(!bad.exists() && !d.join("bad.json").exists());
     }
 }
+
+/// `DPEND_SIMD` caps the lanes' vector instructions: every cap writes the
+/// same bytes, the report says which lanes ran, and a value outside the
+/// table is refused (exit 2) before anything is written.
+#[test]
+fn the_simd_cap_changes_the_speed_not_the_bits() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let args = [
+        "map",
+        "final",
+        "--x",
+        "theta1=-3:3:24",
+        "--y",
+        "theta2=-3:3:16",
+        "--t-end",
+        "5",
+        "--step",
+        "0.01",
+    ];
+    let mut bytes = Vec::new();
+    for cap in ["auto", "avx2", "baseline", ""] {
+        let out = d.join(format!("m-{cap}.npy"));
+        let a = dpend()
+            .env("DPEND_SIMD", cap)
+            .args(args)
+            .arg("-o")
+            .arg(&out)
+            .assert()
+            .success();
+        let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+        let lanes = match cap {
+            "baseline" => vec!["(baseline lanes)"],
+            "avx2" => vec!["(AVX2 lanes)", "(baseline lanes)"],
+            _ => vec!["(AVX-512 lanes)", "(AVX2 lanes)", "(baseline lanes)"],
+        };
+        assert!(lanes.iter().any(|l| err.contains(l)), "{cap}: {err}");
+        bytes.push(std::fs::read(&out).unwrap());
+    }
+    assert!(bytes.iter().all(|b| *b == bytes[0]));
+    let out = d.join("bad.npy");
+    let a = dpend()
+        .env("DPEND_SIMD", "sse9")
+        .args(args)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .code(2);
+    let err = String::from_utf8_lossy(&a.get_output().stderr).into_owned();
+    assert!(
+        err.contains("DPEND_SIMD=\"sse9\"") && err.contains("auto, avx512, avx2 or baseline"),
+        "{err}"
+    );
+    assert!(!out.exists() && !d.join("bad.json").exists());
+}

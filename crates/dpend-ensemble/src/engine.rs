@@ -297,8 +297,24 @@ impl<const C: bool> Tile<C> {
 /// lane loops use 256- or 512-bit vectors in a portable build. The
 /// arithmetic is unchanged (Rust never contracts `a * b + c` into an FMA,
 /// and the lane `sin_cos` fuses only where the *build* targets FMA), so the
-/// bits are the same on every path.
+/// bits are the same on every path. `DPEND_SIMD` caps the choice
+/// ([`crate::simd`]).
 pub fn run_tile(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64]) {
+    run_tile_on(crate::simd::arch(), q, members, opts, out);
+}
+
+/// [`run_tile`] on the dispatch target `arch` ([`crate::simd::arch_for`]),
+/// whatever `DPEND_SIMD` says: for comparing the targets in one process.
+///
+/// # Panics
+/// If `out.len() != members.len() * q.width()`.
+pub fn run_tile_on(
+    arch: pulp::Arch,
+    q: &Quantity,
+    members: &[Member],
+    opts: &Options,
+    out: &mut [f64],
+) {
     assert_eq!(out.len(), members.len() * q.width());
     if members.is_empty() {
         return;
@@ -316,7 +332,7 @@ pub fn run_tile(q: &Quantity, members: &[Member], opts: &Options, out: &mut [f64
             tile_body(self.q, self.members, self.opts, self.out);
         }
     }
-    pulp::Arch::new().dispatch(Op {
+    arch.dispatch(Op {
         q,
         members,
         opts,

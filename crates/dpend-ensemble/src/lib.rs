@@ -35,7 +35,9 @@
 //!   seeds on the section at one energy ([`map::seed_params`]).
 //!
 //! Every pendulum's result depends only on its own start and parameters,
-//! never on the tiling, the shard or the thread count.
+//! never on the tiling, the shard, the thread count or the vector
+//! instructions the lanes run on ([`simd`]: AVX-512, AVX2 or the baseline,
+//! picked at run time and capped by `DPEND_SIMD`).
 //!
 //! ```
 //! use dpend_ensemble::{engine::{run, Member, Options, Quantity}};
@@ -56,6 +58,7 @@ pub mod engine;
 pub mod gl4;
 pub mod lanes;
 pub mod map;
+pub mod simd;
 pub mod tangent;
 
 pub use engine::{run, run_tile, Member, Method, Options, Quantity, TILE};

@@ -365,6 +365,8 @@ pub fn map<'py>(
     plan_only: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let kind = self::kind(kind)?;
+    // A bad DPEND_SIMD cap is refused, as the CLI refuses it.
+    dpend::ensemble::simd::from_env().map_err(pyo3::exceptions::PyValueError::new_err)?;
     // The documented default ±3.14 rad (just inside ±π), not π itself.
     #[allow(clippy::approx_constant)]
     let default_axis = |name: &str| AxisRequest::Parts {
