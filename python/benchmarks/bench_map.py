@@ -174,7 +174,7 @@ def main() -> None:
     dpend.map("final", **dict(kw, x=("theta1", -1, 1, 8), y=("theta2", -1, 1, 8)))  # warm up
     env1 = dict(os.environ, RAYON_NUM_THREADS="1")
     binary = dpend_bin(a.dpend_bin)
-    # The four runs in turn, `repeat` rounds, the best of each: a burst of
+    # The six runs in turn, `repeat` rounds, the best of each: a burst of
     # load from elsewhere then hits them alike.
     # The one-thread runs also with the lanes capped at AVX2 (DPEND_SIMD=avx2:
     # the AVX2 kernel's speed on an AVX-512 machine; the same run elsewhere).
@@ -200,7 +200,7 @@ def main() -> None:
     t_map, t_map1, t_cli, t_cli1 = (min(times[k]) for k in ("map", "map1", "cli", "cli1"))
     rows.append(("dpend.map", threads(), t_map, ""))
     rows.append(("dpend.map", 1, t_map1, "RAYON_NUM_THREADS=1"))
-    rows.append(("dpend map (CLI)", threads(), t_cli, f"process + NPY; == dpend.map bit for bit: {same}"))
+    rows.append(("dpend map (CLI)", threads(), t_cli, f"process + NPY; its file (the AVX2 run's, the last) == dpend.map bit for bit: {same}"))
     rows.append(("dpend map (CLI)", 1, t_cli1, "RAYON_NUM_THREADS=1"))
     rows.append(("dpend.map, AVX2 lanes", 1, min(times["map1v3"]), "RAYON_NUM_THREADS=1 DPEND_SIMD=avx2"))
     rows.append(("dpend map (CLI), AVX2 lanes", 1, min(times["cli1v3"]), "RAYON_NUM_THREADS=1 DPEND_SIMD=avx2"))

@@ -19,9 +19,10 @@
 //! | `baseline` | the build's own target (x86-64-v3 in this workspace's builds, `.cargo/config.toml`) |
 //!
 //! The variable is read once, at the first map of the process. A value
-//! outside the table is refused by `dpend map` (and the Python package's
-//! maps) with an error naming the variable and the values it takes
-//! ([`from_env`]); the engine itself falls back to `auto`.
+//! outside the table is refused by every `dpend` command before it starts
+//! and by the Python package's maps, with an error naming the variable and
+//! the values it takes ([`from_env`]); the engine itself falls back to
+//! `auto`.
 
 use std::sync::OnceLock;
 
@@ -95,15 +96,22 @@ pub fn arch_for(cap: Cap) -> pulp::Arch {
     }
 }
 
-/// The dispatch target of the lanes in this process.
+/// The dispatch target of the lanes in this process ([`arch_for`] of
+/// [`cap`], detected once).
 pub fn arch() -> pulp::Arch {
-    arch_for(cap())
+    static ARCH: OnceLock<pulp::Arch> = OnceLock::new();
+    *ARCH.get_or_init(|| arch_for(cap()))
 }
 
 /// What the lanes run on under `cap` on this CPU, in words: `AVX-512`,
 /// `AVX2` or `baseline` (the build's own target).
 pub fn name_for(cap: Cap) -> &'static str {
-    match arch_for(cap) {
+    name_of(arch_for(cap))
+}
+
+/// The words for a dispatch target.
+fn name_of(arch: pulp::Arch) -> &'static str {
+    match arch {
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
         pulp::Arch::V4(_) => "AVX-512",
         #[cfg(any(target_arch = "x86", target_arch = "x86_64"))]
@@ -112,9 +120,9 @@ pub fn name_for(cap: Cap) -> &'static str {
     }
 }
 
-/// What the lanes run on in this process ([`name_for`] of [`cap`]).
+/// What the lanes run on in this process (the name of [`arch`]).
 pub fn name() -> &'static str {
-    name_for(cap())
+    name_of(arch())
 }
 
 #[cfg(test)]
