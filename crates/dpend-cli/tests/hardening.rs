@@ -300,7 +300,7 @@ fn interrupted(args: &[&str], signal: &str) -> (Option<i32>, Vec<String>) {
         .args(args)
         .current_dir(dir.path())
         .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
         .spawn()
         .expect("spawn");
     let t0 = std::time::Instant::now();
@@ -313,6 +313,15 @@ fn interrupted(args: &[&str], signal: &str) -> (Option<i32>, Vec<String>) {
         v
     };
     while listing(dir.path()).is_empty() && t0.elapsed().as_secs() < 30 {
+        // A run that ends before it writes (refused, say) is reported with
+        // what it said, not waited for.
+        if let Ok(Some(status)) = child.try_wait() {
+            let mut said = String::new();
+            if let Some(mut err) = child.stderr.take() {
+                let _ = std::io::Read::read_to_string(&mut err, &mut said);
+            }
+            panic!("{args:?}: ended ({status}) before a temporary file appeared: {said}");
+        }
         std::thread::sleep(std::time::Duration::from_millis(20));
     }
     assert!(
@@ -334,11 +343,15 @@ fn interrupted(args: &[&str], signal: &str) -> (Option<i32>, Vec<String>) {
 fn sigint_and_sigterm_remove_the_temporary_files() {
     let runs: [&[&str]; 3] = [
         &[
+            // Long (~20 s) but small (24 MB): a machine with little free
+            // disk must not refuse it up front.
             "simulate",
             "--preset",
             "problem-s",
             "--t-end",
             "1e6",
+            "--dt",
+            "10",
             "-q",
             "-o",
             "s.csv",
