@@ -119,10 +119,13 @@ pub fn sin_cos_reduced(x: f64) -> (f64, f64) {
     let c = kernel_cos(y0, y1);
     // Quadrant q: (sin, cos) of x = (s, c), (c, −s), (−s, −c), (−c, s):
     // a select on q's low bit (a blend in vector code, no branch) and the
-    // sign bits from bits 1 of q and of q + 1.
-    let odd = q & 1 != 0;
-    let sign_a = (q << 62) & (1 << 63);
-    let sign_b = (q.wrapping_add(1) << 62) & (1 << 63);
+    // sign bits from bits 1 of q and of q + 1 (bit 1 of q + 1 is bit 1 of
+    // q xor bit 0: two shifts and one xor, where q + 1 took an add and an
+    // and more).
+    let u = q << 63; // q's low bit, at the sign
+    let sign_a = (q << 62) & (1 << 63); // bit 1 of q
+    let sign_b = sign_a ^ u; // bit 1 of q + 1 = bit 1 of q xor bit 0
+    let odd = (u as i64) < 0;
     let a = if odd { c } else { s };
     let b = if odd { s } else { c };
     (
