@@ -393,24 +393,31 @@ fn sigint_and_sigterm_remove_the_temporary_files() {
 fn absurd_work_is_refused_and_large_work_announced() {
     let dir = tempfile::tempdir().expect("tmp");
     let d = dir.path();
-    // An output larger than the disk (~240 GB of CSV): refused before
-    // anything is written.
-    dpend()
-        .current_dir(d)
-        .args([
-            "simulate",
-            "--preset",
-            "problem-s",
-            "--t-end",
-            "9.9e6",
-            "--dt",
-            "0.01",
-        ])
-        .args(["-o", "big.csv"])
-        .assert()
-        .code(2)
-        .stderr(predicate::str::contains("`output` = big.csv"))
-        .stderr(predicate::str::contains("free"));
+    // An output larger than the disk (~240 GB of CSV, the most the sample
+    // cap allows): refused before anything is written. On a disk with more
+    // free than that the run would start writing it, so the check needs a
+    // smaller disk.
+    let free = fs4::available_space(d).unwrap_or(0) as f64;
+    if free < 2.2e11 {
+        dpend()
+            .current_dir(d)
+            .args([
+                "simulate",
+                "--preset",
+                "problem-s",
+                "--t-end",
+                "9.9e6",
+                "--dt",
+                "0.01",
+            ])
+            .args(["-o", "big.csv"])
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("`output` = big.csv"))
+            .stderr(predicate::str::contains("free"));
+    } else {
+        eprintln!("skipped the full-disk refusal: {free:.3e} bytes free here");
+    }
     // Members with absurd velocities need ~10^10 adaptive steps: refused.
     dpend()
         .current_dir(d)
