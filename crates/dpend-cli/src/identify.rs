@@ -753,17 +753,16 @@ impl Report<'_> {
                     "\nthe same with each log's angle offsets fitted by the replay, for each \
                      parameter set (dpend replay --angle-offset fit; RMS q1, q2, rad):"
                 );
+                // The cells of one log's row for the three sets (fitted,
+                // refined when there is a refinement, prior).
+                fn sets<T>(w: &[T; 3], refined: bool, c: impl Fn(&T) -> String) -> String {
+                    let r = if refined { c(&w[1]) } else { String::new() };
+                    format!("{}{r}{}", c(&w[0]), c(&w[2]))
+                }
                 for v in self.validations {
                     let Some(w) = &v.with_offsets else { continue };
                     let c = |r: &OffsetReplay| format!("{:<22} ", cell(&r.map(|x| x.0)));
-                    let _ = writeln!(
-                        o,
-                        "{:<36} {}{}{}",
-                        v.data.file,
-                        c(&w[0]),
-                        if refined { c(&w[1]) } else { String::new() },
-                        c(&w[2])
-                    );
+                    let _ = writeln!(o, "{:<36} {}", v.data.file, sets(w, refined, c));
                 }
                 let _ = writeln!(
                     o,
@@ -780,12 +779,10 @@ impl Report<'_> {
                     };
                     let _ = writeln!(
                         o,
-                        "{:<36} {:>8}   {}{}{}",
+                        "{:<36} {:>8}   {}",
                         v.data.file,
                         v.data.len(),
-                        c(&w[0]),
-                        if refined { c(&w[1]) } else { String::new() },
-                        c(&w[2])
+                        sets(w, refined, c)
                     );
                 }
             }

@@ -51,10 +51,7 @@ impl Cap {
             "" | "auto" | "avx512" => Ok(Cap::Auto),
             "avx2" => Ok(Cap::Avx2),
             "baseline" => Ok(Cap::Baseline),
-            _ => Err(format!(
-                "{ENV}={value:?}: not a vector instruction cap; use auto, avx512, avx2 or baseline \
-                 (or leave it unset)"
-            )),
+            _ => Err(refused(value)),
         }
     }
 }
@@ -67,10 +64,16 @@ pub fn from_env() -> Result<Cap, String> {
     match std::env::var(ENV) {
         Ok(v) => Cap::parse(&v),
         Err(std::env::VarError::NotPresent) => Ok(Cap::Auto),
-        Err(std::env::VarError::NotUnicode(v)) => Err(format!(
-            "{ENV}={v:?}: not a vector instruction cap; use auto, avx512, avx2 or baseline"
-        )),
+        Err(std::env::VarError::NotUnicode(v)) => Err(refused(v)),
     }
+}
+
+/// The message for a value outside the table.
+fn refused(value: impl std::fmt::Debug) -> String {
+    format!(
+        "{ENV}={value:?}: not a vector instruction cap; use auto, avx512, avx2 or baseline \
+         (or leave it unset)"
+    )
 }
 
 /// The cap in force: the environment's at the first call, `Auto` if that
