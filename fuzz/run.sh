@@ -30,7 +30,18 @@ san=${FUZZ_SANITIZER:-none}
 profile=--dev
 [ "${FUZZ_RELEASE:-0}" = 1 ] && profile=--release
 echo "== cargo fuzz build $profile --sanitizer $san"
+# fuzz/Cargo.lock holds the root Cargo.lock's versions and the fuzz-only
+# crates (fuzz/README.md); a build that has to change it means a dependency
+# moved in the workspace without it, and the fuzz build would run on
+# versions nothing else was tested with.
+lock_before=$(cksum < fuzz/Cargo.lock)
 cargo fuzz build "$profile" --sanitizer "$san"
+if [ "$(cksum < fuzz/Cargo.lock)" != "$lock_before" ]; then
+  echo "fuzz/Cargo.lock changed during the build: it is out of step with Cargo.lock." >&2
+  echo "Refresh it from the root's (fuzz/README.md) and commit it:" >&2
+  echo "  cp Cargo.lock fuzz/Cargo.lock && cargo metadata --manifest-path fuzz/Cargo.toml --format-version 1 > /dev/null" >&2
+  exit 1
+fi
 # New inputs a run finds go to a scratch corpus, not into fuzz/corpus/.
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
